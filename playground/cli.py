@@ -1,0 +1,224 @@
+"""The ``playground`` command. Exit codes: 0 pass, 1 fail, 2 bad usage or unreadable input."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from . import lessons
+
+OUT = Path("out")
+
+
+class UsageError(Exception):
+    pass
+
+
+def _fmt_figures(f: dict) -> str:
+    if "rms" not in f:
+        return ""
+    flip = f" FLIP {f['flip_mean']:.4f}" if f.get("flip_mean") is not None else ""
+    return (f"rms {f['rms']:.4f}  max {f['max']:.4f} @ {tuple(f['max_at'])}  "
+            f"over {f['percent_over_fail']:.2f}%{flip}")
+
+
+def print_verdict(v, out_dir) -> None:
+    print(f"{v.lesson}: {v.submission}")
+    for c in v.checks:
+        print(f"  {c.status.upper():4}  {c.name:34} {c.score:g}/{c.max_score:g}  "
+              f"{_fmt_figures(c.figures)}")
+        for m in c.messages:
+            print("        - " + m.replace("\n", "\n          "))
+    for m in v.messages:
+        print("  " + m)
+    if v.log.strip() and not v.passed:
+        print("  your Python printed:\n    " + v.log.strip()[-1500:].replace("\n", "\n    "))
+    pics = f"   pictures: {out_dir}/" if out_dir else ""
+    print(f"{'PASS' if v.passed else 'FAIL'}  score {v.score:g}/{v.max_score:g}  "
+          f"({v.seconds:.2f} s){pics}")
+
+
+def cmd_check(a) -> int:
+    from .checker import check
+    lesson = lessons.get(a.lesson)
+    out_dir = None if a.no_images else Path(a.output or OUT / "check" / lesson.id)
+    v = check(lesson, Path(a.submission), out_dir, with_flip=not a.no_flip)
+    if a.json:
+        print(json.dumps(v.to_dict(), indent=2, default=str))
+    else:
+        print_verdict(v, out_dir)
+    if a.term and out_dir:
+        from .images import read, show_in_terminal
+        for c in v.checks:
+            if "compare" in c.images:
+                print(c.name)
+                show_in_terminal(read(c.images["compare"]))
+    return 0 if v.passed else 1
+
+
+def cmd_check_all(a) -> int:
+    from .checker import check
+    rows, ok = [], True
+    for lesson in lessons.all_lessons():
+        v = check(lesson, lesson.solution_dir, OUT / "check-all" / lesson.id)
+        images = [c for c in v.checks if c.kind == "image"]
+        worst = max((c.figures.get("max_after_neighbourhood", float("inf")) for c in images),
+                    default=float("nan"))
+        rows.append((lesson.id, f"{sum(c.passed for c in images)}/{len(images)}",
+                     "PASS" if v.passed else "FAIL", f"{worst:.4f}", f"{v.seconds * 1000:.0f}"))
+        ok &= v.passed
+        if not v.passed:
+            print_verdict(v, OUT / "check-all" / lesson.id)
+    head = ("lesson", "images", "verdict", "worst error", "ms")
+    widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(5)]
+    for r in [head] + rows:
+        print("  ".join(str(x).ljust(w) for x, w in zip(r, widths)))
+    return 0 if ok and rows else 1
+
+
+def cmd_list(a) -> int:
+    for l in lessons.all_lessons():
+        print(f"{l.order:3}  {l.id:20} {l.title}  ({len(l.scenes)} scenes; edit: "
+              f"{', '.join(l.student_files)})")
+    return 0
+
+
+def cmd_render(a) -> int:
+    from . import images, scene
+    from .checker import render_submission
+    sc = scene.load(a.scene)
+    lesson = lessons.get(sc.technique)
+    img = render_submission(lesson, Path(a.submission) if a.submission else lesson.solution_dir,
+                            [sc])[sc.name]
+    images.write(a.output, img)
+    print(f"wrote {a.output} ({sc.width}×{sc.height}, lesson {lesson.id})")
+    if a.term:
+        images.show_in_terminal(img)
+    return 0
+
+
+def cmd_figures(a) -> int:
+    from . import images, scene
+    from .checker import render_submission
+    for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
+        scenes = [scene.load(lesson.path / "figures" / f"{n}.toml")
+                  for n in lesson.meta.get("figures", [])]
+        for name, img in render_submission(lesson, lesson.solution_dir, scenes).items():
+            print("wrote", images.write(lesson.path / "figures" / f"{name}.png", img))
+    return 0
+
+
+def cmd_refs(a) -> int:
+    from . import references
+    for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
+        for name, what in references.make(lesson, a.only_missing, a.only_failed):
+            print(f"{lesson.id}/{name}: {what}")
+    return 0
+
+
+def cmd_export(a) -> int:
+    from .export import export_student
+    dest = export_student(Path(a.dir))
+    print(f"student pack written to {dest} (no solution/ folders); students run "
+          f"`pip install -e {dest}` and `playground check LESSON MY_DIR`")
+    return 0
+
+
+def cmd_doctor(a) -> int:
+    from . import gpu
+    try:
+        info = gpu.info()
+    except gpu.GPUError as exc:
+        print(f"rendering impossible: {exc}")
+        return 1
+    for k, v in info.items():
+        print(f"{k:18} {v}")
+    from .passes import Target
+    t = Target(4, 4)
+    t.fbo.clear(0.25, 0.5, 2.0, 1.0)
+    px = t.read()
+    t.release()
+    ok = abs(float(px[0, 0, 2]) - 2.0) < 1e-6
+    print(f"{'float readback':18} {'ok (values above 1 survive)' if ok else 'BROKEN'}")
+    return 0 if ok else 1
+
+
+def cmd_bench(a) -> int:
+    from .bench import check_latency
+    if not a.check_latency:
+        raise UsageError("say what to measure: `playground bench --check-latency`")
+    return check_latency(a.runs)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="playground", description=__doc__)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("check", help="check a submission folder against a lesson's references")
+    s.add_argument("lesson")
+    s.add_argument("submission")
+    s.add_argument("-o", "--output", help="folder for the pictures (default out/check/LESSON)")
+    s.add_argument("--json", action="store_true", help="print the verdict as JSON")
+    s.add_argument("--term", action="store_true", help="show the pictures in the terminal")
+    s.add_argument("--no-images", action="store_true", help="write no pictures")
+    s.add_argument("--no-flip", action="store_true", help="skip the FLIP perceptual metric")
+    s.set_defaults(fn=cmd_check)
+    s = sub.add_parser("check-all", help="render and check every lesson's reference solution")
+    s.set_defaults(fn=cmd_check_all)
+    s = sub.add_parser("list", help="list the lessons")
+    s.set_defaults(fn=cmd_list)
+    s = sub.add_parser("render", help="render any scene file to EXR, HDR or PNG")
+    s.add_argument("scene")
+    s.add_argument("-o", "--output", required=True)
+    s.add_argument("--submission", help="render with these files instead of the lesson's solution")
+    s.add_argument("--term", action="store_true")
+    s.set_defaults(fn=cmd_render)
+    s = sub.add_parser("figures", help="re-render the lesson text's figures")
+    s.add_argument("lesson", nargs="?")
+    s.set_defaults(fn=cmd_figures)
+    s = sub.add_parser("refs", help="re-render reference images from the solutions")
+    s.add_argument("lesson", nargs="?")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--only-missing", action="store_true")
+    g.add_argument("--only-failed", action="store_true")
+    s.set_defaults(fn=cmd_refs)
+    s = sub.add_parser("export-student", help="write a student pack: the project without solutions")
+    s.add_argument("dir")
+    s.set_defaults(fn=cmd_export)
+    s = sub.add_parser("doctor", help="say whether and how this machine can render")
+    s.set_defaults(fn=cmd_doctor)
+    s = sub.add_parser("bench", help="benchmarks (see the README for the figures)")
+    s.add_argument("--check-latency", action="store_true",
+                   help="median wall time of a cold `playground check phong-table` process")
+    s.add_argument("--runs", type=int, default=7)
+    s.set_defaults(fn=cmd_bench)
+    return p
+
+
+def main(argv=None) -> int:
+    from .checker import StudentError
+    from .gpu import GPUError
+    from .images import ImageError
+    from .passes import ShaderError
+    from .scene import SceneError
+    a = parser().parse_args(argv)
+    try:
+        return a.fn(a)
+    except (StudentError, ShaderError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except (lessons.LessonError, SceneError, ImageError, GPUError, UsageError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - a bug of ours: one paragraph, not a traceback
+        if os.environ.get("PLAYGROUND_DEBUG"):
+            raise
+        print(f"internal error in playground ({type(exc).__name__}: {exc}). This is a bug in the "
+              "playground, not in your submission; rerun with PLAYGROUND_DEBUG=1 for the "
+              "traceback and report it.", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

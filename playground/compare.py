@@ -1,0 +1,152 @@
+"""Image comparison with idiff-style thresholds, figures, and a diagnosis in words.
+
+Errors are absolute differences of linear radiance, the maximum over R, G, B. A pixel's error after
+the neighbourhood tolerance is its smallest error against any reference pixel within ``k`` pixels, so
+edges that another rasteriser moves by a pixel do not fail a correct image.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class ImageResult:
+    status: str                       # "pass", "warn" or "fail"
+    figures: dict
+    hints: list[str] = field(default_factory=list)
+    error: np.ndarray | None = None   # per-pixel error after the neighbourhood tolerance
+    flip: np.ndarray | None = None    # FLIP error map in [0, 1], or None if unavailable
+
+
+def neighbourhood_error(actual: np.ndarray, reference: np.ndarray, k: int) -> np.ndarray:
+    h, w, _ = actual.shape
+    pad = np.pad(reference, ((k, k), (k, k), (0, 0)), mode="edge")
+    best = np.full((h, w), np.inf)
+    for dy in range(2 * k + 1):
+        for dx in range(2 * k + 1):
+            err = np.abs(actual - pad[dy:dy + h, dx:dx + w]).max(axis=2)
+            np.minimum(best, err, out=best)
+    return best
+
+
+def flip_error(actual: np.ndarray, reference: np.ndarray):
+    """NVIDIA FLIP (LDR, on the sRGB-encoded images a student sees): (map, mean) or (None, reason)."""
+    try:
+        import flip_evaluator
+    except ImportError as exc:
+        return None, f"FLIP unavailable: the flip-evaluator package does not import ({exc})"
+    from .images import encode_srgb
+    a = encode_srgb(actual[..., :3]).astype(np.float32) / 255
+    r = encode_srgb(reference[..., :3]).astype(np.float32) / 255
+    fmap, mean, _ = flip_evaluator.evaluate(r, a, "LDR", applyMagma=False)
+    return np.asarray(fmap)[..., 0], float(mean)
+
+
+def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
+            with_flip: bool = True) -> ImageResult:
+    """Compare two (H, W, >=3) linear images; ``aux`` holds per-pixel (n·l, n·v, coverage)."""
+    a = np.asarray(actual, dtype=np.float64)[..., :3]
+    r = np.asarray(reference, dtype=np.float64)[..., :3]
+    if a.shape != r.shape:
+        return ImageResult("fail", {"shape": list(a.shape)}, [
+            f"your image is {a.shape[1]}×{a.shape[0]} but the reference is "
+            f"{r.shape[1]}×{r.shape[0]}: render at the scene's [output] size"])
+    bad = ~np.isfinite(a).all(axis=2)
+    a_f = np.where(bad[..., None], 0.0, a)
+    direct = np.abs(a_f - r).max(axis=2)
+    err = neighbourhood_error(a_f, r, int(tol.get("neighbourhood", 1)))
+    err[bad] = np.inf
+    iy, ix = np.unravel_index(int(np.argmax(np.where(bad, np.inf, direct))), direct.shape)
+    over_fail = float((err > tol["fail"]).mean() * 100)
+    over_warn = float((err > tol["warn"]).mean() * 100)
+    worst = float(err.max())
+    figures = {
+        "mean": float(direct[~bad].mean()) if (~bad).any() else float("inf"),
+        "rms": float(np.sqrt((direct[~bad] ** 2).mean())) if (~bad).any() else float("inf"),
+        "max": float(direct[iy, ix]) if not bad.all() else float("inf"),
+        "max_at": [int(ix), int(iy)],
+        "max_after_neighbourhood": worst,
+        "percent_over_fail": over_fail,
+        "percent_over_warn": over_warn,
+        "nonfinite_pixels": int(bad.sum()),
+    }
+    fmap = None
+    if with_flip:
+        fmap, mean_flip = flip_error(a_f, r)
+        figures["flip_mean"] = mean_flip if fmap is not None else None
+        if fmap is None:
+            figures["flip_note"] = mean_flip
+    if bad.any() or over_fail > tol["fail_percent"] or worst > tol["hard_fail"]:
+        status = "fail"
+    elif over_warn > tol["warn_percent"]:
+        status = "warn"
+    else:
+        status = "pass"
+    hints = diagnose(a, r, err, tol, aux) if status == "fail" else []
+    return ImageResult(status, figures, hints, err, fmap)
+
+
+def diagnose(a, r, err, tol, aux=None) -> list[str]:
+    """Name the likely kind of mistake from the shape of the error."""
+    hints = []
+    bad = ~np.isfinite(a).all(axis=2)
+    if bad.any():
+        y, x = np.argwhere(bad)[0]
+        hints.append(f"{int(bad.sum())} pixels are NaN or Inf (first at x={x}, y={y}): look for "
+                     "division by zero, normalize() of a zero vector, or pow() of a negative base.")
+        a = np.where(bad[..., None], 0.0, a)
+    if r.max() > 0.01 and np.abs(a).max() < 1e-4:
+        hints.append("your image is black: nothing was shaded (is the output written, is the light "
+                     "or the table empty?)")
+        return hints
+    if (a < -1e-4).any():
+        hints.append(f"{int((a < -1e-4).any(axis=2).sum())} pixels are negative: a cosine was used "
+                     "without clamping it with max(…, 0).")
+    lit = (r.max(axis=2) > 0.05) & (a.max(axis=2) > 0.0) & ~bad
+    if lit.sum() > 20:
+        ratio = (a[lit].sum(axis=1) / r[lit].sum(axis=1))
+        med = float(np.median(ratio))
+        spread = float(np.percentile(ratio, 90) - np.percentile(ratio, 10))
+        if abs(med - 1) > 0.03 and spread < 0.05 * max(med, 1e-6):
+            guess = {1 / np.pi: " (a factor 1/π?)", np.pi: " (a factor π?)", 0.5: " (a factor ½?)",
+                     2.0: " (a factor 2?)"}
+            near = next((t for v, t in guess.items() if abs(med / v - 1) < 0.02), "")
+            hints.append(f"your image is {med:.3f}× the reference nearly everywhere{near}: "
+                         "a constant factor is missing or extra.")
+    failing = err > tol["fail"]
+    if failing.sum() == 0:
+        return hints
+    regions = {}
+    if aux is not None:
+        nl, nv, cov = aux[..., 0], aux[..., 1], aux[..., 2] > 0.5
+        regions["at the silhouette (n·v < 0.25)"] = cov & (nv < 0.25)
+        regions["where the light grazes the surface (|n·l| < 0.2)"] = cov & (np.abs(nl) < 0.2)
+        regions["on the side facing away from the light (n·l < 0)"] = cov & (nl < -0.02)
+        covered = cov
+    else:
+        covered = r.max(axis=2) > 0
+    lum = r.sum(axis=2)
+    if covered.sum() > 20:
+        regions["at the highlight (the brightest 5% of the object)"] = covered & (
+            lum >= np.percentile(lum[covered], 95))
+    n_fail = failing.sum()
+    for label, mask in regions.items():
+        area = mask.mean()
+        share = (failing & mask).sum() / n_fail
+        if mask.any() and share > 0.6 and area < 0.35 and share > 2 * area:
+            sign = float((a - r)[failing & mask].sum(axis=1).mean())
+            hints.append(f"{share:.0%} of the failing pixels are {label}, where yours is "
+                         f"{'brighter' if sign > 0 else 'darker'} than the reference.")
+    if aux is not None:
+        cov_a = a.max(axis=2) > 0
+        extra = (cov_a & ~aux[..., 2].astype(bool)).sum()
+        if extra > 0.005 * a.shape[0] * a.shape[1]:
+            hints.append(f"{int(extra)} pixels are lit outside the object: the geometry or camera "
+                         "differs from the scene's.")
+    if not hints:
+        y, x = np.unravel_index(int(np.argmax(np.where(np.isfinite(err), err, 0))), err.shape)
+        hints.append(f"the largest difference is at x={x}, y={y}: yours {np.round(a[y, x], 3)}, "
+                     f"reference {np.round(r[y, x], 3)}.")
+    return hints

@@ -1,0 +1,63 @@
+"""The one headless OpenGL context of a process (moderngl on EGL).
+
+Created lazily on first use so that commands that never render (``list``, table checks) do not pay
+for it, and created once because context creation dominates a cold ``check`` on llvmpipe.
+"""
+from __future__ import annotations
+
+import ctypes.util
+import os
+import re
+
+_CTX = None
+
+
+class GPUError(RuntimeError):
+    """Rendering is impossible on this machine; the message says why and what to install."""
+
+
+def _egl_diagnosis(exc: BaseException) -> str:
+    lib = ctypes.util.find_library("EGL")
+    dri = [d for d in ("/usr/lib/x86_64-linux-gnu/dri", "/usr/lib/aarch64-linux-gnu/dri",
+                       "/usr/lib64/dri", "/usr/lib/dri") if os.path.isdir(d)]
+    devices = sorted(os.listdir("/dev/dri")) if os.path.isdir("/dev/dri") else []
+    raw = str(exc).strip() or type(exc).__name__
+    if "0x3001" in raw:
+        raw += " (EGL_NOT_INITIALIZED: no EGL driver could open a display)"
+    return (
+        "Could not create a headless OpenGL 3.3 context (tried moderngl backend 'egl'). "
+        f"libEGL: {'found (' + lib + ')' if lib else 'NOT found'}; "
+        f"Mesa DRI driver folder: {dri[0] if dri else 'NOT found'}; "
+        f"/dev/dri devices: {', '.join(devices) if devices else 'none (software rendering only)'}. "
+        f"Driver said: {raw}. Fix: install the EGL loader and Mesa's software rasteriser "
+        "(Debian/Ubuntu: `apt-get install libegl1 libgl1-mesa-dri`), or run `bash tools/setup.sh`; "
+        "`playground doctor` re-runs this diagnosis."
+    )
+
+
+def context():
+    """Return the process-wide moderngl context, creating it on first call."""
+    global _CTX
+    if _CTX is None:
+        import moderngl
+        try:
+            _CTX = moderngl.create_standalone_context(backend="egl", require=330)
+        except Exception as exc:  # moderngl raises plain Exception with EGL codes
+            raise GPUError(_egl_diagnosis(exc)) from None
+    return _CTX
+
+
+def info() -> dict:
+    """Renderer facts for reference metadata and ``playground doctor``."""
+    ctx = context()
+    version = ctx.info.get("GL_VERSION", "")
+    mesa = re.search(r"Mesa ([0-9][0-9.]*)", version)
+    return {
+        "renderer": ctx.info.get("GL_RENDERER", "unknown"),
+        "vendor": ctx.info.get("GL_VENDOR", "unknown"),
+        "gl_version": version,
+        "mesa_version": mesa.group(1) if mesa else None,
+        "float_targets": "GL_ARB_color_buffer_float" in ctx.extensions or ctx.version_code >= 300,
+        "seamless_cube_map": "GL_ARB_seamless_cube_map" in ctx.extensions or ctx.version_code >= 320,
+        "max_texture_size": ctx.info.get("GL_MAX_TEXTURE_SIZE"),
+    }

@@ -1,0 +1,115 @@
+"""Image I/O, all through OpenImageIO. Arrays are float32 (H, W, C), top row first, linear radiance.
+
+sRGB appears only at the edge: 8-bit files are encoded on write and decoded on read (unless
+``raw=True``, for data such as normal maps).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+class ImageError(ValueError):
+    """An image that cannot be read or written; the message names the file and the fix."""
+
+
+def _oiio():
+    import OpenImageIO as oiio
+    return oiio
+
+
+def read(path, raw: bool = False) -> np.ndarray:
+    oiio = _oiio()
+    path = Path(path)
+    if not path.is_file():
+        raise ImageError(f"{path}: no such image file. Check the path, or re-create references "
+                         "with `playground refs`.")
+    buf = oiio.ImageBuf(str(path))
+    if buf.has_error or not buf.initialized:
+        raise ImageError(f"{path}: OpenImageIO cannot read it ({buf.geterror().strip() or 'unknown format'}). "
+                         "Save it as EXR, HDR or PNG.")
+    spec = buf.spec()
+    integer = spec.format.basetype not in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
+    cs = spec.get_string_attribute("oiio:ColorSpace", "").lower()
+    if integer and not raw and ("srgb" in cs or cs == ""):
+        buf = oiio.ImageBufAlgo.colorconvert(buf, "sRGB", "linear")
+    px = buf.get_pixels(oiio.FLOAT)
+    if px is None or buf.has_error:
+        raise ImageError(f"{path}: pixel data is corrupt or truncated ({buf.geterror().strip()}).")
+    px = np.asarray(px, dtype=np.float32)
+    return px.reshape(spec.height, spec.width, spec.nchannels)
+
+
+def encode_srgb(linear) -> np.ndarray:
+    """Linear radiance -> 8-bit sRGB code values (uint8), clamped to [0, 1] first."""
+    oiio = _oiio()
+    a = np.ascontiguousarray(np.clip(np.nan_to_num(linear, nan=0.0), 0.0, 1.0), dtype=np.float32)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    nc = a.shape[2]
+    buf = oiio.ImageBuf(a)
+    out = oiio.ImageBufAlgo.colorconvert(buf, "linear", "sRGB") if nc != 2 else buf
+    px = np.asarray(out.get_pixels(oiio.FLOAT)).reshape(a.shape)
+    if nc == 4:
+        px[..., 3] = a[..., 3]                       # alpha is not colour: keep it linear
+    return np.round(np.clip(px, 0, 1) * 255).astype(np.uint8)
+
+
+def write(path, image, half: bool = True, encoded: bool = False) -> Path:
+    """Write by extension: .exr (half float unless half=False, zip), .hdr (float), .png (8-bit sRGB).
+
+    ``encoded=True`` writes a PNG's values as display code values in [0, 1] without sRGB encoding
+    (for pictures that are already display-referred, such as colour-mapped error maps).
+
+    The file is written next to its final name and renamed, so a failed write never destroys an
+    existing file.
+    """
+    oiio = _oiio()
+    path = Path(path)
+    a = np.asarray(image, dtype=np.float32)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    ext = path.suffix.lower()
+    if ext == ".png":
+        # Slides want opaque pictures; renders are already black where alpha is 0.
+        rgb = a[..., :3] if a.shape[2] >= 3 else a
+        data = (np.round(np.clip(rgb, 0, 1) * 255).astype(np.uint8) if encoded
+                else encode_srgb(rgb))
+        fmt = oiio.UINT8
+    elif ext in (".exr", ".hdr"):
+        data = np.ascontiguousarray(a if ext == ".exr" else a[..., :3])
+        fmt = oiio.HALF if (half and ext == ".exr") else oiio.FLOAT
+    else:
+        raise ImageError(f"{path}: unsupported output type {ext!r}; use .exr, .hdr or .png")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    spec = oiio.ImageSpec(data.shape[1], data.shape[0], data.shape[2], fmt)
+    if ext == ".exr":
+        spec.attribute("compression", "zip")
+    if ext == ".png":
+        spec.attribute("oiio:ColorSpace", "sRGB")
+    out = oiio.ImageOutput.create(str(tmp))
+    if out is None or not out.open(str(tmp), spec):
+        raise ImageError(f"{path}: cannot write ({oiio.geterror().strip()}). Check that the folder "
+                         "is writable.")
+    ok = out.write_image(data)
+    out.close()
+    if not ok:
+        tmp.unlink(missing_ok=True)
+        raise ImageError(f"{path}: writing failed ({out.geterror().strip()}).")
+    tmp.replace(path)
+    return path
+
+
+def show_in_terminal(image) -> None:
+    """Print an image to the terminal with OpenImageIO's 'term' output (24-bit colour blocks)."""
+    oiio = _oiio()
+    data = encode_srgb(np.asarray(image, dtype=np.float32)[..., :3])
+    spec = oiio.ImageSpec(data.shape[1], data.shape[0], 3, oiio.UINT8)
+    spec.attribute("term:method", "24bit-space")
+    out = oiio.ImageOutput.create("term")
+    if out is None or not out.open("out.term", spec):
+        raise ImageError(f"terminal preview unavailable ({oiio.geterror().strip()})")
+    out.write_image(data)
+    out.close()

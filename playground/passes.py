@@ -1,0 +1,259 @@
+"""A small explicit layer over moderngl in the spirit of WebGPU.
+
+A :class:`Pass` is a value: pipeline (shaders), geometry, bindings (textures with samplers, uniforms),
+blend state, depth state and target. :func:`run` sets every piece of GL state the pass needs, draws,
+and resets the context to the defaults, so no pass can leak state into the next one.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import gpu
+
+GLSL_FIXED = Path(__file__).resolve().parent.parent / "glsl_fixed"
+_FACTORS = {"zero": 0, "one": 1, "src_color": 0x0300, "one_minus_src_color": 0x0301,
+            "src_alpha": 0x0302, "one_minus_src_alpha": 0x0303, "dst_alpha": 0x0304,
+            "one_minus_dst_alpha": 0x0305, "dst_color": 0x0306, "one_minus_dst_color": 0x0307}
+_DTYPES = {"float32": "f4", "float16": "f2", "uint8": "f1"}   # moderngl "f1" = GL_RGBA8 (normalised)
+
+
+class ShaderError(ValueError):
+    """A GLSL compile or link error, with line numbers mapped back to the file they came from."""
+
+
+@dataclass(frozen=True)
+class Source:
+    """One piece of GLSL: ``name`` is shown in error messages (a file path for student code)."""
+    name: str
+    text: str
+
+    @classmethod
+    def file(cls, path) -> "Source":
+        path = Path(path)
+        return cls(str(path), path.read_text(encoding="utf-8", errors="replace"))
+
+    @classmethod
+    def fixed(cls, name: str) -> "Source":
+        """A module of ``glsl_fixed/``, the emulated 1999 fixed-function stages."""
+        return cls.file(GLSL_FIXED / name)
+
+
+@dataclass(frozen=True)
+class Blend:
+    """Framebuffer blending: result = src·src_factor + dst·dst_factor (GL_FUNC_ADD)."""
+    src: str = "one"
+    dst: str = "zero"
+
+
+ADD = Blend("one", "one")                  # glBlendFunc(GL_ONE, GL_ONE): an extra additive pass
+MULTIPLY = Blend("dst_color", "zero")      # glBlendFunc(GL_DST_COLOR, GL_ZERO): modulate by the frame
+
+
+@dataclass(frozen=True)
+class Sampler:
+    filter: str = "linear"                 # "linear" (bilinear) or "nearest"
+    wrap: str = "clamp"                    # "clamp" (GL_CLAMP_TO_EDGE) or "repeat"
+
+
+@dataclass(frozen=True)
+class Pipeline:
+    vertex: tuple[Source, ...]
+    fragment: tuple[Source, ...]
+
+
+def _assemble(sources) -> tuple[str, list[str]]:
+    # Each source gets its own GLSL source-string number so errors name the right file and line.
+    names, parts = [], ["#version 330 core\n"]
+    for i, src in enumerate(sources):
+        if re.search(r"^\s*#\s*version", src.text, re.M):
+            raise ShaderError(f"{src.name}: remove the '#version' line; the playground adds "
+                              "'#version 330 core' itself before your code.")
+        names.append(src.name)
+        parts.append(f"#line 1 {i}\n{src.text}\n")
+    return "".join(parts), names
+
+
+def _map_log(log: str, names: list[str]) -> str:
+    def name(i):
+        i = int(i)
+        return names[i] if 0 <= i < len(names) else f"<source {i}>"
+    log = re.sub(r"(?m)^(\d+):(\d+)\((\d+)\)", lambda m: f"{name(m[1])}:{m[2]}:{m[3]}", log)  # Mesa
+    log = re.sub(r"(?m)^(\d+)\((\d+)\)\s*:", lambda m: f"{name(m[1])}:{m[2]}:", log)        # NVIDIA
+    return log.strip()
+
+
+_PROGRAMS: dict = {}
+
+
+def program(pipeline: Pipeline):
+    """Compile (once per process) and return the moderngl program of a pipeline."""
+    prog = _PROGRAMS.get(pipeline)
+    if prog is None:
+        vs, vnames = _assemble(pipeline.vertex)
+        fs, fnames = _assemble(pipeline.fragment)
+        try:
+            prog = gpu.context().program(vertex_shader=vs, fragment_shader=fs)
+        except Exception as exc:
+            text = str(exc)
+            stage, names = (fnames, fnames) if "fragment" in text.lower() else (vnames, vnames)
+            raise ShaderError(_map_log(text.split("\n", 1)[-1] if "\n" in text else text,
+                                       stage if stage else names)) from None
+        _PROGRAMS[pipeline] = prog
+    return prog
+
+
+class Texture:
+    """A 2D texture made from a top-row-first array (H, W[, C]); UV (0, 0) is the bottom-left texel.
+
+    ``precision`` is the texel format: "float32", "float16" or "uint8" (8-bit unsigned normalised,
+    values clamped to [0, 1] and rounded as the 1999 hardware did).
+    """
+
+    def __init__(self, array, precision: str = "float32"):
+        a = np.asarray(array, dtype=np.float64)
+        if a.ndim == 1:
+            a = a[None, :]
+        if a.ndim == 2:
+            a = a[:, :, None]
+        if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4):
+            raise ValueError(f"texture data must be (H, W[, 1..4]), got shape {np.shape(array)}")
+        if precision not in _DTYPES:
+            raise ValueError(f"precision must be one of {sorted(_DTYPES)}, got {precision!r}")
+        data = np.ascontiguousarray(a[::-1])
+        if precision == "uint8":
+            data = np.round(np.clip(data, 0.0, 1.0) * 255.0).astype(np.uint8)
+        else:
+            data = data.astype(np.float16 if precision == "float16" else np.float32)
+        self.shape, self.precision = a.shape, precision
+        self.nbytes = data.nbytes
+        self.gl = gpu.context().texture((a.shape[1], a.shape[0]), a.shape[2], data.tobytes(),
+                                        dtype=_DTYPES[precision])
+
+    def release(self):
+        self.gl.release()
+
+
+class Target:
+    """An offscreen framebuffer: RGBA32F (linear float, default) or RGBA8 (8-bit, clamps at 1)."""
+
+    def __init__(self, width: int, height: int, precision: str = "float32", depth: bool = True):
+        ctx = gpu.context()
+        self.size, self.precision = (int(width), int(height)), precision
+        self.color = ctx.texture(self.size, 4, dtype=_DTYPES[precision])
+        self.depth = ctx.depth_renderbuffer(self.size) if depth else None
+        self.fbo = ctx.framebuffer([self.color], self.depth)
+
+    def read(self) -> np.ndarray:
+        """Pixels as (H, W, 4), top row first: float32 for float targets, uint8 for RGBA8."""
+        w, h = self.size
+        u8 = self.precision == "uint8"
+        raw = self.fbo.read(components=4, dtype="f1" if u8 else "f4")
+        arr = np.frombuffer(raw, dtype=np.uint8 if u8 else np.float32)
+        return arr.reshape(h, w, 4)[::-1].copy()
+
+    def read_float(self) -> np.ndarray:
+        px = self.read()
+        return px.astype(np.float32) / 255.0 if px.dtype == np.uint8 else px
+
+    def release(self):
+        for obj in (self.fbo, self.color, self.depth):
+            if obj is not None:
+                obj.release()
+
+
+class Geometry:
+    """Vertex buffers of a mesh on the GPU: attribute name -> (N, k) float array, plus triangles."""
+
+    def __init__(self, attributes: dict, indices):
+        ctx = gpu.context()
+        self.buffers = {}
+        for name, arr in attributes.items():
+            a = np.ascontiguousarray(np.asarray(arr, dtype=np.float32).reshape(len(arr), -1))
+            self.buffers[name] = (ctx.buffer(a.tobytes()), f"{a.shape[1]}f")
+        self.ibo = ctx.buffer(np.ascontiguousarray(indices, dtype=np.uint32).tobytes())
+        self._vaos: dict = {}
+
+    def vao(self, prog):
+        key = id(prog)
+        if key not in self._vaos:
+            used = [(buf, fmt, name) for name, (buf, fmt) in self.buffers.items() if name in prog]
+            self._vaos[key] = gpu.context().vertex_array(prog, used, self.ibo, index_element_size=4)
+        return self._vaos[key]
+
+
+@dataclass
+class Pass:
+    pipeline: Pipeline
+    target: Target
+    geometry: Geometry
+    uniforms: dict = field(default_factory=dict)
+    textures: dict = field(default_factory=dict)   # uniform name -> Texture or (Texture, Sampler)
+    blend: Blend | None = None
+    depth_test: bool = True
+    depth_func: str = "<="                          # "<=" lets later passes redraw the same surface
+    clear: tuple | None = (0.0, 0.0, 0.0, 0.0)      # None keeps what earlier passes wrote
+
+
+_SAMPLERS: dict = {}
+
+
+def _sampler(desc: Sampler):
+    s = _SAMPLERS.get(desc)
+    if s is None:
+        import moderngl
+        filt = moderngl.LINEAR if desc.filter == "linear" else moderngl.NEAREST
+        rep = desc.wrap == "repeat"
+        s = gpu.context().sampler(repeat_x=rep, repeat_y=rep, filter=(filt, filt))
+        _SAMPLERS[desc] = s
+    return s
+
+
+def _set_uniform(prog, name, value):
+    if name not in prog:
+        return                                   # unused uniforms are optimised away by the driver
+    v = np.asarray(value, dtype=np.float64)
+    if v.shape == (4, 4) or v.shape == (3, 3):
+        prog[name].write(v.T.astype(np.float32).tobytes())    # GL matrices are column-major
+    elif v.ndim == 0:
+        prog[name].value = int(value) if isinstance(value, (bool, int, np.integer)) else float(v)
+    else:
+        prog[name].value = tuple(float(x) for x in v.ravel())
+
+
+def run(p: Pass) -> None:
+    """Draw one pass into its target, then leave the context in its default state."""
+    import moderngl
+    ctx = gpu.context()
+    prog = program(p.pipeline)
+    flags = (moderngl.DEPTH_TEST if p.depth_test else 0) | (moderngl.BLEND if p.blend else 0)
+    units = []
+    try:
+        ctx.enable_only(flags or moderngl.NOTHING)
+        ctx.depth_func = p.depth_func
+        if p.blend:
+            ctx.blend_func = (_FACTORS[p.blend.src], _FACTORS[p.blend.dst])
+            ctx.blend_equation = moderngl.FUNC_ADD
+        p.target.fbo.use()
+        if p.clear is not None:
+            p.target.fbo.clear(*p.clear, depth=1.0)
+        for unit, (name, binding) in enumerate(sorted(p.textures.items())):
+            tex, desc = binding if isinstance(binding, tuple) else (binding, Sampler())
+            tex.gl.use(location=unit)
+            _sampler(desc).use(location=unit)
+            units.append(unit)
+            if name in prog:
+                prog[name].value = unit
+        for name, value in p.uniforms.items():
+            _set_uniform(prog, name, value)
+        p.geometry.vao(prog).render(moderngl.TRIANGLES)
+    finally:
+        for unit in units:
+            _sampler(Sampler()).clear(location=unit)
+        ctx.enable_only(moderngl.NOTHING)
+        ctx.blend_func = (moderngl.ONE, moderngl.ZERO)
+        ctx.blend_equation = moderngl.FUNC_ADD
+        ctx.depth_func = "<"

@@ -1,0 +1,81 @@
+"""What every lesson's renderer needs from a scene: mesh on the GPU, camera and light uniforms,
+and the checker's auxiliary buffer. Lessons build their own passes on top (see lessons/*/lesson.py).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import camera as cam
+from . import geometry
+from .passes import Geometry, Pass, Pipeline, Source, Target, run
+
+_MESHES: dict = {}
+
+
+@dataclass
+class SceneSetup:
+    mesh: geometry.Mesh
+    camera: cam.Camera
+    lights: list
+
+    def uniforms(self) -> dict:
+        """The uniforms every pipeline of the playground understands."""
+        light = self.lights[0] if self.lights else cam.DirectionalLight(np.array([0, 0, 1.0]),
+                                                                        np.zeros(3))
+        return {"u_view_projection": self.camera.view_projection, "u_eye": self.camera.eye,
+                "u_forward": self.camera.forward, "u_orthographic": int(self.camera.orthographic),
+                "u_light_dir": light.direction, "u_light_color": light.color}
+
+
+def setup(scene) -> SceneSetup:
+    """Mesh (cached per mesh spec: several scenes share one), camera and lights of a scene."""
+    key = json.dumps(scene.mesh, sort_keys=True)
+    if key not in _MESHES:
+        base = scene.path.parent if scene.path else None
+        _MESHES[key] = geometry.build(scene.mesh, base)
+    return SceneSetup(_MESHES[key], cam.from_spec(scene.camera, scene.width / scene.height),
+                      cam.lights_from_spec(scene.lights))
+
+
+_GPU_MESHES: dict = {}
+
+
+def gpu_geometry(mesh: geometry.Mesh, **extra) -> Geometry:
+    """Upload a mesh; ``extra`` adds per-vertex attributes (e.g. a_texcoord). Cached when no extras."""
+    if not extra:
+        key = id(mesh)
+        if key not in _GPU_MESHES:
+            _GPU_MESHES[key] = Geometry(mesh.attributes(), mesh.faces)
+        return _GPU_MESHES[key]
+    attrs = mesh.attributes()
+    attrs.update(extra)
+    return Geometry(attrs, mesh.faces)
+
+
+SHADERS = Path(__file__).resolve().parent / "shaders"
+AUX = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
+               (Source.file(SHADERS / "aux.frag"),))
+FULLSCREEN_VERT = Source.file(SHADERS / "fullscreen.vert")
+
+
+def aux_buffer(scene, s: SceneSetup | None = None) -> np.ndarray:
+    """Per pixel (n·l, n·v, coverage, 1) for the checker's diagnosis."""
+    s = s or setup(scene)
+    target = Target(scene.width, scene.height)
+    try:
+        run(Pass(AUX, target, gpu_geometry(s.mesh), uniforms=s.uniforms()))
+        return target.read()
+    finally:
+        target.release()
+
+
+def fullscreen_quad() -> Geometry:
+    """Geometry for a pass over the whole target, drawn with FULLSCREEN_VERT."""
+    return gpu_geometry(_QUAD)
+
+
+_QUAD = geometry.quad(2.0, 2.0)

@@ -1,0 +1,47 @@
+"""Pictures for the student: yours | reference | error map | FLIP, labelled, as one PNG."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import images
+
+
+def colormap(values: np.ndarray) -> np.ndarray:
+    """Values in [0, 1] -> display RGB with OpenImageIO's perceptual 'magma' map."""
+    import OpenImageIO as oiio
+    v = np.ascontiguousarray(np.clip(np.nan_to_num(values, nan=1.0, posinf=1.0), 0, 1),
+                             dtype=np.float32)[..., None]
+    out = oiio.ImageBufAlgo.color_map(oiio.ImageBuf(v), 0, "magma")
+    return np.asarray(out.get_pixels(oiio.FLOAT)).reshape(v.shape[0], v.shape[1], 3)
+
+
+def _label(width: int, text: str) -> np.ndarray:
+    import OpenImageIO as oiio
+    buf = oiio.ImageBuf(oiio.ImageSpec(width, 18, 3, oiio.FLOAT))
+    oiio.ImageBufAlgo.render_text(buf, 3, 14, text, 12)
+    return np.asarray(buf.get_pixels(oiio.FLOAT)).reshape(18, width, 3)
+
+
+def side_by_side(panels: list[tuple[str, np.ndarray]], gap: int = 2) -> np.ndarray:
+    """Display-referred panels (H, W, 3) in [0, 1] with a label above each, in one image."""
+    cols = []
+    for text, img in panels:
+        cols.append(np.concatenate([_label(img.shape[1], text), img[..., :3]], axis=0))
+        cols.append(np.full((cols[-1].shape[0], gap, 3), 0.5))
+    return np.concatenate(cols[:-1], axis=1)
+
+
+def write_compare(out_dir: Path, name: str, img, ref, result, tol) -> dict:
+    """Write ``<name>.png`` (yours | reference | error | FLIP) and ``<name>_yours.exr``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    scale = 2 * tol["fail"]
+    panels = [("yours", images.encode_srgb(img[..., :3]) / 255.0),
+              ("reference", images.encode_srgb(ref[..., :3]) / 255.0),
+              (f"error 0..{scale:g}", colormap(result.error / scale))]
+    if result.flip is not None:
+        panels.append(("FLIP", colormap(result.flip)))
+    pic = images.write(out_dir / f"{name}.png", side_by_side(panels), encoded=True)
+    exr = images.write(out_dir / f"{name}_yours.exr", img, half=False)   # NaN stays visible
+    return {"compare": str(pic), "yours": str(exr)}

@@ -1,0 +1,117 @@
+"""Run a student's Python in a child process with time and memory limits.
+
+The child (``playground.child``) imports the student's modules and the lesson's ``compute``; every
+student call writes its result to its own file as soon as it returns, so a call that hangs or
+crashes costs only itself and the calls after it. The parent reads arrays back and judges them;
+nothing the child prints is trusted.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+PACKAGE_PARENT = Path(__file__).resolve().parent.parent
+
+
+@dataclass
+class StudentRun:
+    outputs: dict = field(default_factory=dict)     # key -> np.ndarray
+    errors: dict = field(default_factory=dict)      # key -> one-paragraph message
+    fatal: str | None = None                        # the whole run failed (import error, timeout)
+    log: str = ""                                   # what the student's code printed
+    seconds: float = 0.0
+
+
+class Handle:
+    def __init__(self, proc, workdir: Path, timeout: float, started: float):
+        self.proc, self.workdir, self.timeout, self.started = proc, workdir, timeout, started
+
+
+def start(lesson, submission: Path, scenes, py_files) -> Handle:
+    workdir = Path(tempfile.mkdtemp(prefix="playground-student-"))
+    job = {"lesson_dir": str(lesson.path), "submission": str(Path(submission).resolve()),
+           "files": list(py_files), "scenes": [s.to_dict() for s in scenes],
+           "out": str(workdir), "memory_limit_mb": lesson.memory_limit_mb,
+           "cpu_limit_s": lesson.time_limit + 1}
+    (workdir / "job.json").write_text(json.dumps(job))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(PACKAGE_PARENT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
+        OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1",
+        HOME=str(workdir), MPLBACKEND="Agg")
+    log = open(workdir / "log.txt", "wb")
+    proc = subprocess.Popen([sys.executable, "-m", "playground.child", str(workdir / "job.json")],
+                            stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+                            cwd=workdir, env=env, close_fds=True, start_new_session=True)
+    log.close()
+    return Handle(proc, workdir, lesson.time_limit, time.perf_counter())
+
+
+def _kill(proc):
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    proc.wait()
+
+
+def wait(h: Handle) -> StudentRun:
+    run = StudentRun()
+    timed_out = False
+    try:
+        h.proc.wait(timeout=max(0.1, h.timeout - (time.perf_counter() - h.started)))
+    except subprocess.TimeoutExpired:
+        timed_out = True
+    _kill(h.proc)                       # also ends anything the student's code left running
+    run.seconds = time.perf_counter() - h.started
+    try:
+        run.log = (h.workdir / "log.txt").read_bytes()[-4000:].decode("utf-8", "replace")
+        records = [json.loads(line) for line in
+                   (h.workdir / "progress.jsonl").read_text().splitlines() if line.strip()]
+    except (OSError, ValueError):
+        records = []
+    pending = None
+    for rec in records:
+        if rec["event"] == "start":
+            pending = rec
+        elif rec["event"] == "done":
+            try:
+                run.outputs[rec["key"]] = np.load(h.workdir / rec["file"], allow_pickle=False)
+            except (OSError, ValueError) as exc:
+                run.errors[rec["key"]] = f"{rec['call']} returned something that is not a numeric " \
+                                         f"array ({exc})."
+            pending = None
+        elif rec["event"] == "error":
+            run.errors[rec["key"]] = rec["message"]
+            pending = None
+        elif rec["event"] == "fatal":
+            run.fatal = rec["message"]
+    if timed_out:
+        culprit = f" while running {pending['call']}" if pending else ""
+        run.fatal = (f"Your Python code did not finish within {h.timeout:g} s{culprit}: "
+                     "look for an infinite loop or a very slow Python loop (use numpy arrays).")
+    elif pending is not None and run.fatal is None:
+        code = h.proc.returncode
+        why = {-9: "it was killed (memory or CPU limit)", -11: "it crashed (segmentation fault)",
+               0: "it exited early (sys.exit or os._exit in your code?)"}.get(
+            code, f"the process ended with code {code}")
+        run.fatal = f"Your Python code stopped during {pending['call']}: {why}."
+    elif run.fatal is None and not any(r["event"] == "finished" for r in records):
+        run.fatal = ("Your Python code ended the checker's process before it finished "
+                     f"(exit code {h.proc.returncode}); do not call sys.exit() or os._exit(), "
+                     "and keep memory use below the limit.")
+    shutil.rmtree(h.workdir, ignore_errors=True)
+    return run
+
+
+def run(lesson, submission: Path, scenes, py_files) -> StudentRun:
+    return wait(start(lesson, submission, scenes, py_files))

@@ -1,0 +1,72 @@
+"""Scenes as TOML files (the format is documented in the README, section "Scene format")."""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+
+class SceneError(ValueError):
+    """A scene file that cannot be used; the message names the file and the key."""
+
+
+@dataclass
+class Scene:
+    name: str
+    path: Path | None
+    technique: str
+    width: int
+    height: int
+    mesh: dict
+    camera: dict
+    lights: list
+    material: dict = field(default_factory=dict)
+    table: dict = field(default_factory=dict)
+    render: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "technique": self.technique,
+                "output": {"width": self.width, "height": self.height}, "mesh": self.mesh,
+                "camera": self.camera, "lights": self.lights, "material": self.material,
+                "table": self.table, "render": self.render}
+
+
+def from_dict(data: dict, name: str, path: Path | None = None) -> Scene:
+    where = str(path) if path else name
+    try:
+        out = data.get("output", {})
+        width, height = int(out.get("width", 128)), int(out.get("height", 128))
+        if not (1 <= width <= 8192 and 1 <= height <= 8192):
+            raise SceneError(f"{where}: [output] width/height must be 1..8192, got {width}×{height}")
+        if "mesh" not in data or "kind" not in data["mesh"]:
+            raise SceneError(f"{where}: needs a [mesh] table with a 'kind' (sphere, torus, quad, file)")
+        if "technique" not in data:
+            raise SceneError(f"{where}: needs 'technique = \"<lesson id>\"' naming the lesson whose "
+                             "code shades it (see `playground list`)")
+        lights = data.get("lights", [])
+        if not isinstance(lights, list):
+            raise SceneError(f"{where}: lights must be an array of tables: [[lights]]")
+        return Scene(name=name, path=path, technique=str(data["technique"]), width=width,
+                     height=height, mesh=dict(data["mesh"]), camera=dict(data.get("camera", {})),
+                     lights=[dict(x) for x in lights], material=dict(data.get("material", {})),
+                     table=dict(data.get("table", {})), render=dict(data.get("render", {})))
+    except (TypeError, ValueError, AttributeError) as exc:
+        if isinstance(exc, SceneError):
+            raise
+        raise SceneError(f"{where}: malformed scene ({exc})") from None
+
+
+def load(path) -> Scene:
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SceneError(f"{path}: not valid TOML ({exc}); see the README's scene format") from None
+    return from_dict(data, path.stem, path)

@@ -1,0 +1,16 @@
+// Not a 1999 stage: the checker's helper buffer of per-pixel n·l, n·v and coverage, used to say
+// where an error sits (silhouette, grazing light, highlight).
+uniform vec3 u_light_dir;
+uniform vec3 u_eye;
+uniform vec3 u_forward;
+uniform int u_orthographic;
+
+in vec3 v_position;
+in vec3 v_normal;
+out vec4 frag_color;
+
+void main() {
+    vec3 n = normalize(v_normal);
+    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - v_position);
+    frag_color = vec4(dot(n, u_light_dir), dot(n, v), 1.0, 1.0);
+}
