@@ -66,8 +66,13 @@ class Camera:
         return self.projection @ self.view
 
 
-def from_spec(spec: dict, aspect: float) -> Camera:
-    """A camera from a scene's ``[camera]`` table."""
+def from_spec(spec: dict, width: int, height: int) -> Camera:
+    """A camera from a scene's ``[camera]`` table.
+
+    ``pixel_offset = [dx, dy]`` shifts the image by a fraction of a pixel (right, up), as a
+    rasteriser with other sample positions would: the checker's robustness tests use it.
+    """
+    aspect = width / height
     eye = np.asarray(spec.get("eye", [0.0, 0.0, 5.0]), dtype=np.float64)
     target = np.asarray(spec.get("target", [0.0, 0.0, 0.0]), dtype=np.float64)
     up = spec.get("up", [0.0, 1.0, 0.0])
@@ -80,7 +85,10 @@ def from_spec(spec: dict, aspect: float) -> Camera:
         proj = perspective(float(spec.get("fov_y", 40.0)), aspect, near, far)
     else:
         raise ValueError(f"[camera] projection must be 'orthographic' or 'perspective', got {kind!r}")
-    return Camera(look_at(eye, target, up), proj, eye, normalize(target - eye),
+    dx, dy = spec.get("pixel_offset", [0.0, 0.0])
+    shift = np.eye(4)
+    shift[0, 3], shift[1, 3] = 2.0 * dx / width, 2.0 * dy / height
+    return Camera(look_at(eye, target, up), shift @ proj, eye, normalize(target - eye),
                   kind == "orthographic")
 
 

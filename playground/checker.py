@@ -141,16 +141,17 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
     scenes = [lesson.scene(n) for n in lesson.scenes]
     py = [f for f in lesson.student_files if f.endswith(".py") and f not in missing]
     handle = sandbox.start(lesson, submission, scenes, py) if py else None
-    refs = references.load(lesson)                 # overlaps with the child's work
-    gpu.context()
+    # Everything that does not depend on the student's Python overlaps with the child's work.
+    refs = references.load(lesson)
+    from . import render as render_mod
+    aux = {sc.name: render_mod.aux_buffer(sc) for sc in scenes}
     run = sandbox.wait(handle) if handle else sandbox.StudentRun()
     ctx = Context(lesson, submission, run, missing)
     mod = lesson.module()
     checks += mod.numeric_checks(ctx)
-    from . import render as render_mod
     for sc in scenes:
-        checks.append(_image_check(lesson, mod, sc, ctx, refs.get(sc.name), out_dir, with_flip,
-                                   render_mod))
+        checks.append(_image_check(lesson, mod, sc, ctx, refs.get(sc.name), aux[sc.name], out_dir,
+                                   with_flip))
     return Verdict(lesson.id, str(submission), checks, seconds=time.perf_counter() - t0,
                    renderer=gpu.info(), log=run.log)
 
@@ -174,7 +175,7 @@ def render_submission(lesson, submission, scenes) -> dict:
     return {sc.name: mod.render(sc, ctx) for sc in scenes}
 
 
-def _image_check(lesson, mod, sc, ctx, ref, out_dir, with_flip, render_mod) -> Check:
+def _image_check(lesson, mod, sc, ctx, ref, aux, out_dir, with_flip) -> Check:
     pts = float(lesson.points.get("image", 1))
     name = f"image: {sc.name}"
     try:
@@ -184,7 +185,6 @@ def _image_check(lesson, mod, sc, ctx, ref, out_dir, with_flip, render_mod) -> C
     if ref is None:
         return Check(name, "image", "fail", pts, [
             f"no reference image for scene {sc.name}: run `playground refs {lesson.id}`."])
-    aux = render_mod.aux_buffer(sc)
     res = compare(img, ref, lesson.tolerance_for(sc.name), aux, with_flip)
     check_ = Check(name, "image", res.status, pts, list(res.hints), res.figures)
     if out_dir is not None:

@@ -31,6 +31,9 @@ def student_error(exc: BaseException, submission: Path, what: str) -> str:
         if frames else what
     if isinstance(exc, MemoryError):
         return f"{where}: {what} ran out of memory (limit reached). Build smaller arrays."
+    if isinstance(exc, SystemExit):
+        return (f"{where}: {what} called sys.exit({exc.code if exc.code is not None else ''}); "
+                "remove it: the checker imports your file and calls its functions itself.")
     return f"{where}: {what} raised {type(exc).__name__}: {exc}"
 
 
@@ -77,15 +80,27 @@ def main(job_path: str) -> None:
             return None
         try:
             value = fn(*args, **kwargs)
-            arr = np.asarray(value)
-            if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number)
-                                           or arr.dtype == bool):
-                raise TypeError(f"it returned {type(value).__name__}, not a numeric numpy array")
         except TypeError as exc:
-            record(event="error", key=key, message=student_error(exc, submission, label))
+            record(event="error", key=key, message=_call_error(exc, fn, submission, module, label))
             return None
         except BaseException as exc:  # noqa: BLE001
             record(event="error", key=key, message=student_error(exc, submission, label))
+            return None
+        # Judged here, not by the student's code: what came back must be an array of numbers.
+        try:
+            arr = np.asarray(value)
+        except Exception as exc:  # noqa: BLE001 - ragged lists and other odd values
+            arr, problem = None, f"{type(value).__name__} that numpy cannot read ({exc})"
+        else:
+            problem = None
+            if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number)
+                                           or arr.dtype == bool):
+                words = {"U": "strings", "S": "bytes", "O": "Python objects"}.get(
+                    arr.dtype.kind, "values that are not numbers")
+                problem = f"{words} (a {type(value).__name__} of dtype {arr.dtype})"
+        if problem:
+            record(event="error", key=key, message=f"{module}.py: {label} returned {problem}; "
+                   "return a numpy array of numbers (float64).")
             return None
         count[0] += 1
         fname = f"out{count[0]}.npy"
@@ -96,6 +111,22 @@ def main(job_path: str) -> None:
     for sd in job["scenes"]:
         lesson.compute(student, scene_mod.from_dict(sd, sd["name"]), call)
     record(event="finished")
+
+
+def _call_error(exc: TypeError, fn, submission: Path, module: str, label: str) -> str:
+    """A TypeError raised by the call itself (no frame in the student's files) means the function's
+    parameters differ from the ones the checker passes; say so instead of showing Python's words
+    alone."""
+    if any(Path(f.filename).resolve().is_relative_to(submission)
+           for f in traceback.extract_tb(exc.__traceback__)):
+        return student_error(exc, submission, label)
+    try:
+        import inspect
+        yours = f"{fn.__name__}{inspect.signature(fn)}"
+    except (TypeError, ValueError):
+        yours = f"{getattr(fn, '__name__', 'it')}"
+    return (f"{module}.py: the checker calls {label}, but your function is {yours} ({exc}); "
+            "keep the starter file's function signatures.")
 
 
 def _short(a) -> str:

@@ -198,6 +198,7 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     from .checker import StudentError
+    from .export import ExportError
     from .gpu import GPUError
     from .images import ImageError
     from .passes import ShaderError
@@ -208,7 +209,8 @@ def main(argv=None) -> int:
     except (StudentError, ShaderError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    except (lessons.LessonError, SceneError, ImageError, GPUError, UsageError, OSError) as exc:
+    except (lessons.LessonError, SceneError, ImageError, GPUError, UsageError, ExportError,
+            OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 - a bug of ours: one paragraph, not a traceback

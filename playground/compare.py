@@ -1,8 +1,9 @@
 """Image comparison with idiff-style thresholds, figures, and a diagnosis in words.
 
 Errors are absolute differences of linear radiance, the maximum over R, G, B. A pixel's error after
-the neighbourhood tolerance is its smallest error against any reference pixel within ``k`` pixels, so
-edges that another rasteriser moves by a pixel do not fail a correct image.
+the neighbourhood tolerance is its distance from the range of the reference values within ``k``
+pixels, so edges and gradients that another rasteriser samples up to a pixel away do not fail a
+correct image.
 """
 from __future__ import annotations
 
@@ -18,29 +19,39 @@ class ImageResult:
     hints: list[str] = field(default_factory=list)
     error: np.ndarray | None = None   # per-pixel error after the neighbourhood tolerance
     flip: np.ndarray | None = None    # FLIP error map in [0, 1], or None if unavailable
+    display: tuple | None = None      # (yours, reference) as sRGB in [0, 1], for the pictures
 
 
 def neighbourhood_error(actual: np.ndarray, reference: np.ndarray, k: int) -> np.ndarray:
+    """Per pixel, how far ``actual`` lies outside the range of reference values in the
+    (2k+1)² window around it (max over channels). A rasteriser that samples half a pixel away
+    produces values between neighbouring reference values, which this accepts; on flat regions
+    the range is a single value and the test is as strict as a plain difference.
+    """
     h, w, _ = actual.shape
     pad = np.pad(reference, ((k, k), (k, k), (0, 0)), mode="edge")
-    best = np.full((h, w), np.inf)
+    lo, hi = reference.copy(), reference.copy()
     for dy in range(2 * k + 1):
         for dx in range(2 * k + 1):
-            err = np.abs(actual - pad[dy:dy + h, dx:dx + w]).max(axis=2)
-            np.minimum(best, err, out=best)
-    return best
+            win = pad[dy:dy + h, dx:dx + w]
+            np.minimum(lo, win, out=lo)
+            np.maximum(hi, win, out=hi)
+    return np.maximum(np.maximum(lo - actual, actual - hi), 0.0).max(axis=2)
 
 
-def flip_error(actual: np.ndarray, reference: np.ndarray):
+def display(img: np.ndarray) -> np.ndarray:
+    """What the student sees: sRGB-encoded, clamped, as float32 in [0, 1]."""
+    from .images import encode_srgb
+    return encode_srgb(img[..., :3]).astype(np.float32) / 255
+
+
+def flip_error(a_display: np.ndarray, r_display: np.ndarray):
     """NVIDIA FLIP (LDR, on the sRGB-encoded images a student sees): (map, mean) or (None, reason)."""
     try:
         import flip_evaluator
     except ImportError as exc:
         return None, f"FLIP unavailable: the flip-evaluator package does not import ({exc})"
-    from .images import encode_srgb
-    a = encode_srgb(actual[..., :3]).astype(np.float32) / 255
-    r = encode_srgb(reference[..., :3]).astype(np.float32) / 255
-    fmap, mean, _ = flip_evaluator.evaluate(r, a, "LDR", applyMagma=False)
+    fmap, mean, _ = flip_evaluator.evaluate(r_display, a_display, "LDR", applyMagma=False)
     return np.asarray(fmap)[..., 0], float(mean)
 
 
@@ -72,9 +83,10 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
         "percent_over_warn": over_warn,
         "nonfinite_pixels": int(bad.sum()),
     }
-    fmap = None
+    fmap, shown = None, None
     if with_flip:
-        fmap, mean_flip = flip_error(a_f, r)
+        shown = (display(a_f), display(r))
+        fmap, mean_flip = flip_error(*shown)
         figures["flip_mean"] = mean_flip if fmap is not None else None
         if fmap is None:
             figures["flip_note"] = mean_flip
@@ -85,7 +97,7 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
     else:
         status = "pass"
     hints = diagnose(a, r, err, tol, aux) if status == "fail" else []
-    return ImageResult(status, figures, hints, err, fmap)
+    return ImageResult(status, figures, hints, err, fmap, shown)
 
 
 def diagnose(a, r, err, tol, aux=None) -> list[str]:

@@ -36,9 +36,15 @@ def _egl_diagnosis(exc: BaseException) -> str:
 
 
 def context():
-    """Return the process-wide moderngl context, creating it on first call."""
+    """Return the process-wide moderngl context, creating it on first call.
+
+    The context is made current on every call: another GL user in the same process (pyrender in
+    the cross-checks) switches the current EGL context behind moderngl's back.
+    """
     global _CTX
-    if _CTX is None:
+    if _CTX is not None:
+        _CTX.mglo.__enter__()
+    else:
         import moderngl
         try:
             _CTX = moderngl.create_standalone_context(backend="egl", require=330)

@@ -37,7 +37,7 @@ def setup(scene) -> SceneSetup:
     if key not in _MESHES:
         base = scene.path.parent if scene.path else None
         _MESHES[key] = geometry.build(scene.mesh, base)
-    return SceneSetup(_MESHES[key], cam.from_spec(scene.camera, scene.width / scene.height),
+    return SceneSetup(_MESHES[key], cam.from_spec(scene.camera, scene.width, scene.height),
                       cam.lights_from_spec(scene.lights))
 
 
@@ -47,10 +47,11 @@ _GPU_MESHES: dict = {}
 def gpu_geometry(mesh: geometry.Mesh, **extra) -> Geometry:
     """Upload a mesh; ``extra`` adds per-vertex attributes (e.g. a_texcoord). Cached when no extras."""
     if not extra:
-        key = id(mesh)
-        if key not in _GPU_MESHES:
-            _GPU_MESHES[key] = Geometry(mesh.attributes(), mesh.faces)
-        return _GPU_MESHES[key]
+        # keyed by identity; the cache holds the mesh too, so its id cannot be reused by another
+        hit = _GPU_MESHES.get(id(mesh))
+        if hit is None or hit[0] is not mesh:
+            hit = _GPU_MESHES[id(mesh)] = (mesh, Geometry(mesh.attributes(), mesh.faces))
+        return hit[1]
     attrs = mesh.attributes()
     attrs.update(extra)
     return Geometry(attrs, mesh.faces)

@@ -37,8 +37,9 @@ def write_compare(out_dir: Path, name: str, img, ref, result, tol) -> dict:
     """Write ``<name>.png`` (yours | reference | error | FLIP) and ``<name>_yours.exr``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     scale = 2 * tol["fail"]
-    panels = [("yours", images.encode_srgb(img[..., :3]) / 255.0),
-              ("reference", images.encode_srgb(ref[..., :3]) / 255.0),
+    from .compare import display
+    yours, reference = result.display or (display(np.nan_to_num(img)), display(ref))
+    panels = [("yours", yours), ("reference", reference),
               (f"error 0..{scale:g}", colormap(result.error / scale))]
     if result.flip is not None:
         panels.append(("FLIP", colormap(result.flip)))

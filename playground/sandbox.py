@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import shutil
 import signal
 import subprocess
@@ -64,13 +65,31 @@ def _kill(proc):
     proc.wait()
 
 
+def _wait(proc, timeout: float) -> bool:
+    """Wait for the child; False on timeout. A pidfd wakes us the moment it exits, where
+    Popen.wait(timeout) would poll in sleeps of up to 50 ms."""
+    if hasattr(os, "pidfd_open"):
+        try:
+            fd = os.pidfd_open(proc.pid)
+        except OSError:
+            fd = None
+        if fd is not None:
+            try:
+                ready, _, _ = select.select([fd], [], [], timeout)
+            finally:
+                os.close(fd)
+            if not ready:
+                return False
+    try:
+        proc.wait(timeout=timeout)
+        return True
+    except subprocess.TimeoutExpired:
+        return False
+
+
 def wait(h: Handle) -> StudentRun:
     run = StudentRun()
-    timed_out = False
-    try:
-        h.proc.wait(timeout=max(0.1, h.timeout - (time.perf_counter() - h.started)))
-    except subprocess.TimeoutExpired:
-        timed_out = True
+    timed_out = not _wait(h.proc, max(0.1, h.timeout - (time.perf_counter() - h.started)))
     _kill(h.proc)                       # also ends anything the student's code left running
     run.seconds = time.perf_counter() - h.started
     try:

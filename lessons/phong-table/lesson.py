@@ -151,10 +151,18 @@ def _table_messages(ctx, scene) -> list[str]:
     if len(t) < 2:
         return [f"{what} must have at least 2 entries; yours has {len(t)}."]
     truth = table_truth(exponent, len(t))
-    if np.abs(t - truth).max() <= TABLE_TOL:
+    err = np.abs(t - truth).max()
+    if err <= TABLE_TOL:
         return []
-    msgs = []
     c = np.linspace(-1, 1, len(t))
+    # Whole-table mistakes first: when one explains the table (and better than the truth does),
+    # its hint alone is shown, since the end-point and sign messages below would only list its
+    # symptoms (T(1) = 0, T(-1) = 1).
+    for hint, preds in _table_mistakes(exponent, len(t), truth):
+        e = min(np.abs(t - p).max() for p in preds)
+        if e <= 10 * TABLE_TOL and e < 0.5 * err:
+            return [f"{what}: {hint}"]
+    msgs = []
     if abs(t[-1] - 1) > TABLE_TOL:
         guess = next((f" (did you divide by {name}?)" for name, f in
                       (("π", np.pi), ("2π", 2 * np.pi), ("2", 2.0)) if abs(t[-1] * f - 1) < 0.01), "")
@@ -164,22 +172,6 @@ def _table_messages(ctx, scene) -> list[str]:
         i = int(np.argmax(np.abs(t) * neg))
         msgs.append(f"entries for negative cosines must be 0 (the lobe points away there); yours "
                     f"has T({c[i]:.3f}) = {t[i]:.4g}: clamp with max(c, 0) before the power.")
-    mistakes = {
-        "indexed by angle": [np.maximum(np.cos(np.linspace(a, b, len(t))), 0) ** exponent
-                             for a, b in ((0, np.pi), (np.pi, 0), (0, np.pi / 2), (np.pi / 2, 0))],
-        "reversed": [truth[::-1]],
-        "texel centres": [np.maximum(-1 + (2 * np.arange(len(t)) + 1) / len(t), 0) ** exponent],
-    }
-    for name, preds in mistakes.items():
-        if min(np.abs(t - p).max() for p in preds) <= 10 * TABLE_TOL:
-            msgs.append({
-                "indexed by angle": "your table is indexed by the angle, but the texture coordinate "
-                                    "is the cosine itself: entry i holds max(c_i, 0)^n at "
-                                    "c_i = -1 + 2i/(N-1), not cos(θ_i)^n.",
-                "reversed": "your table runs backwards: entry 0 is for c = -1, the last for c = +1.",
-                "texel centres": "your sample positions are texel centres; here entry i is for "
-                                 "c_i = -1 + 2i/(N-1) exactly (np.linspace(-1, 1, N)).",
-            }[name])
     ok = (c > 0.3) & (c < 0.98) & (t > 1e-12) & (truth > 1e-12)
     if ok.sum() > 3:
         fit = float(np.median(np.log(t[ok]) / np.log(c[ok])))
@@ -191,6 +183,27 @@ def _table_messages(ctx, scene) -> list[str]:
         i = int(np.argmax(np.abs(t - truth)))
         msgs.append(f"entry {i} (c = {c[i]:.4f}) is {t[i]:.5g}, expected {truth[i]:.5g}.")
     return [f"{what}: {m}" for m in msgs]
+
+
+_ANGLE_HINT = ("your table is indexed by the angle, but the texture coordinate is the cosine "
+               "itself: entry i holds max(c_i, 0)^n at c_i = -1 + 2i/(N-1), not cos(θ_i)^n.")
+
+
+def _table_mistakes(exponent, size, truth):
+    """(hint, candidate tables) for the whole-table mistakes students make."""
+    cosines = [np.cos(np.linspace(a, b, size))
+               for a, b in ((0, np.pi), (np.pi, 0), (0, np.pi / 2), (np.pi / 2, 0))]
+    found = [(_ANGLE_HINT, [np.maximum(x, 0) ** exponent for x in cosines])]
+    if float(exponent).is_integer():     # cos(θ)^n without the clamp is only real for whole n
+        found.append((_ANGLE_HINT + " Clamp with max(c, 0) before the power, too: entries for "
+                      "negative cosines must be 0.", [x ** exponent for x in cosines[:2]]))
+    found += [
+        ("your table runs backwards: entry 0 is for c = -1, the last for c = +1.", [truth[::-1]]),
+        ("your sample positions are texel centres; here entry i is for c_i = -1 + 2i/(N-1) "
+         "exactly (np.linspace(-1, 1, N)).",
+         [np.maximum(-1 + (2 * np.arange(size) + 1) / size, 0) ** exponent]),
+    ]
+    return found
 
 
 def _coords_messages(ctx, key, n, l, v, model, what) -> list[str]:
@@ -320,8 +333,13 @@ def _pixel_pipeline(ctx, main: str, vertex=None) -> Pipeline:
     if "shade" not in student.text:
         raise StudentError("phong.frag must define vec3 shade(vec3 n, vec3 l, vec3 v).")
     vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
-    return Pipeline(tuple(vertex), (Source.file(HERE / "shaders" / "uniforms.glsl"), student,
-                                    Source.file(HERE / "shaders" / main)))
+    # The declarations go in front of the student's code in the same GLSL source string, and
+    # `#line 1` restarts the count where phong.frag begins. Mesa reports every semantic error (an
+    # undeclared name, a type mismatch) as source string 0, so with uniforms.glsl as a source of
+    # its own the message would name uniforms.glsl, at the line of the student's mistake.
+    prelude = (HERE / "shaders" / "uniforms.glsl").read_text(encoding="utf-8")
+    student = Source(student.name, f"{prelude}\n#line 1\n{student.text}")
+    return Pipeline(tuple(vertex), (student, Source.file(HERE / "shaders" / main)))
 
 
 VERTEX_PATH = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),

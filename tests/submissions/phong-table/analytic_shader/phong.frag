@@ -1,0 +1,8 @@
+// Phong as a lookup table: my GLSL part.
+vec3 shade(vec3 n, vec3 l, vec3 v) {
+    n = normalize(n);
+    float nl = dot(n, l);
+    float c = u_model == 0 ? dot(reflect(-l, n), v) : dot(n, normalize(l + v));
+    float spec = nl > 0.0 ? pow(max(c, 0.0), u_exponent) : 0.0;
+    return u_ambient + u_light_color * (u_diffuse * max(nl, 0.0) + u_specular * spec);
+}

@@ -1,0 +1,89 @@
+"""The image comparison: idiff-style thresholds, the neighbourhood tolerance, and the hints."""
+import numpy as np
+
+from playground.compare import compare, neighbourhood_error
+from playground.lessons import DEFAULT_TOLERANCE as TOL
+
+
+def disc(h=64, w=64, r=20, cx=32.0, cy=32.0, value=0.6):
+    y, x = np.mgrid[0:h, 0:w] + 0.5
+    img = np.zeros((h, w, 3))
+    inside = (x - cx) ** 2 + (y - cy) ** 2 < r * r
+    img[inside] = value * (1 - ((x - cx) ** 2 + (y - cy) ** 2)[inside] / (r * r) * 0.5)[:, None]
+    return img
+
+
+def test_identical_passes_with_zero_error():
+    a = disc()
+    res = compare(a, a, TOL, with_flip=False)
+    assert res.status == "pass" and res.figures["max"] == 0 and res.figures["rms"] == 0
+
+
+def test_one_pixel_edge_shift_is_absorbed_but_not_without_neighbourhood():
+    a, b = disc(cx=32.0), disc(cx=33.0)
+    assert compare(a, b, TOL, with_flip=False).status == "pass"
+    strict = dict(TOL, neighbourhood=0, fail_percent=0.1)
+    assert compare(a, b, strict, with_flip=False).status == "fail"
+
+
+def test_neighbourhood_error_is_distance_from_window_range():
+    r = np.zeros((5, 5, 1))
+    r[2, 3] = 1.0
+    a = np.zeros((5, 5, 1))
+    a[2, 2] = 0.4                    # between its neighbours 0 and 1: accepted
+    a[0, 0] = 0.3                    # all neighbours 0: an error of 0.3
+    err = neighbourhood_error(a, r, 1)
+    assert err[2, 2] == 0.0 and abs(err[0, 0] - 0.3) < 1e-12
+    assert neighbourhood_error(a, r, 0)[2, 2] == 0.4
+
+
+def test_thresholds_warn_and_hard_fail():
+    a = disc()
+    warn = a + 0.015 * (a > 0)                  # above warn (0.01), below fail (0.02)
+    assert compare(warn, a, TOL, with_flip=False).status == "warn"
+    spike = a.copy()
+    spike[30, 30] += 0.5                        # one pixel over hard_fail
+    res = compare(spike, a, TOL, with_flip=False)
+    assert res.status == "fail" and res.figures["max_at"] == [30, 30]
+
+
+def test_nan_fails_and_is_named():
+    a = disc()
+    bad = a.copy()
+    bad[10, 12] = np.nan
+    res = compare(bad, a, TOL, with_flip=False)
+    assert res.status == "fail" and res.figures["nonfinite_pixels"] == 1
+    assert any("NaN" in h and "x=12, y=10" in h for h in res.hints)
+
+
+def test_constant_factor_hint():
+    a = disc()
+    res = compare(a / np.pi, a, TOL, with_flip=False)
+    assert res.status == "fail"
+    assert any("0.318×" in h and "1/π" in h for h in res.hints)
+
+
+def test_black_image_hint():
+    res = compare(np.zeros((64, 64, 3)), disc(), TOL, with_flip=False)
+    assert any("black" in h for h in res.hints)
+
+
+def test_silhouette_hint_from_aux():
+    ref = disc()
+    y, x = np.mgrid[0:64, 0:64] + 0.5
+    rr = np.sqrt((x - 32) ** 2 + (y - 32) ** 2) / 20
+    aux = np.zeros((64, 64, 4))
+    aux[..., 1] = np.clip(1 - rr, 0, 1)                       # a synthetic n·v falling to the rim
+    aux[..., 0] = 0.5
+    aux[..., 2] = rr < 1
+    bad = ref.copy()
+    bad[(rr < 1) & (aux[..., 1] < 0.2)] *= 1.5
+    res = compare(bad, ref, TOL, aux, with_flip=False)
+    assert res.status == "fail" and any("silhouette" in h for h in res.hints)
+
+
+def test_flip_figure_is_reported():
+    a = disc()
+    res = compare(a * 0.5, a, TOL)
+    assert res.figures["flip_mean"] > 0.01 and res.flip.shape == (64, 64)
+    assert compare(a, a, TOL).figures["flip_mean"] == 0

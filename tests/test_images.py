@@ -1,0 +1,88 @@
+"""Image I/O through OpenImageIO: round trips, sRGB against its closed form, clear errors."""
+import numpy as np
+import pytest
+
+from playground import images
+
+
+def srgb_closed_form(x):
+    x = np.clip(x, 0, 1)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)
+
+
+def test_exr_half_round_trip_keeps_top_row_first(tmp_path):
+    img = np.random.default_rng(1).uniform(0, 4, (6, 10, 4)).astype(np.float32)
+    img[0] = 7.0
+    images.write(tmp_path / "a.exr", img)
+    back = images.read(tmp_path / "a.exr")
+    assert back.shape == img.shape and back.dtype == np.float32
+    np.testing.assert_allclose(back, img, rtol=1e-3)     # half float: 11-bit mantissa
+    assert (back[0] == 7.0).all()
+
+
+def test_exr_full_float_and_hdr(tmp_path):
+    img = np.random.default_rng(2).uniform(0, 100, (5, 7, 3)).astype(np.float32)
+    images.write(tmp_path / "f.exr", img, half=False)
+    np.testing.assert_array_equal(images.read(tmp_path / "f.exr"), img)
+    images.write(tmp_path / "h.hdr", img)
+    back = images.read(tmp_path / "h.hdr")
+    # RGBE: one shared exponent, so each channel is exact to 1/128 of the pixel's largest channel
+    assert (np.abs(back - img) <= img.max(axis=2, keepdims=True) / 128).all()
+
+
+def test_png_is_srgb_encoded(tmp_path):
+    lin = np.linspace(0, 1, 256, dtype=np.float32).reshape(1, 256, 1).repeat(3, axis=2)
+    codes = images.encode_srgb(lin)
+    np.testing.assert_allclose(codes[0, :, 0], np.round(srgb_closed_form(lin[0, :, 0]) * 255),
+                               atol=1)
+    images.write(tmp_path / "p.png", lin)
+    import OpenImageIO as oiio
+    raw = oiio.ImageBuf(str(tmp_path / "p.png")).get_pixels(oiio.UINT8)
+    np.testing.assert_allclose(raw[0, :, 0], np.round(srgb_closed_form(lin[0, :, 0]) * 255), atol=1)
+    # and reading decodes back to linear
+    np.testing.assert_allclose(images.read(tmp_path / "p.png"), lin, atol=0.006)
+
+
+def test_png_write_clamps_and_hides_nan(tmp_path):
+    img = np.array([[[2.0, -1.0, np.nan]]], dtype=np.float32)
+    assert images.encode_srgb(img).tolist() == [[[255, 0, 0]]]
+
+
+def test_missing_and_malformed_files_are_explained(tmp_path):
+    with pytest.raises(images.ImageError, match="no such image file"):
+        images.read(tmp_path / "nope.exr")
+    bad = tmp_path / "broken.exr"
+    bad.write_bytes(b"v/1\x01 this is not an exr file" * 10)
+    with pytest.raises(images.ImageError, match="broken.exr"):
+        images.read(bad)
+    with pytest.raises(images.ImageError, match="unsupported output type"):
+        images.write(tmp_path / "x.bmpx", np.zeros((2, 2, 3)))
+
+
+def test_failed_write_keeps_the_existing_file(tmp_path):
+    good = np.ones((4, 4, 3), np.float32)
+    target = images.write(tmp_path / "keep.exr", good)
+    with pytest.raises(Exception):
+        images.write(target, np.zeros((4, 4, 3, 2)))      # impossible shape
+    np.testing.assert_array_equal(images.read(target), good)
+
+
+def test_real_hdr_environment_reads(shared_data):
+    env = images.read(shared_data / "royal_esplanade_1k.hdr")
+    assert env.shape == (512, 1024, 3) and np.isfinite(env).all()
+    np.testing.assert_allclose(env.reshape(-1, 3).mean(axis=0), [2.46, 1.97, 1.20], rtol=0.02)
+    assert 300 < env.max() < 400                          # "max 342" in shared/data/README.md
+
+
+def test_real_dwab_exr_reads(shared_data):
+    env = images.read(shared_data / "blender_studiolight_interior.exr")
+    # clamped to 32000 before DWAB's lossy compression, which overshoots by a few per cent
+    assert env.shape[:2] == (512, 1024) and np.isfinite(env).all() and 30000 < env.max() < 34500
+
+
+def test_16bit_normal_map_keeps_all_bits(shared_data):
+    n = images.read(shared_data / "rosewood_veneer1_nor_gl_1k.png", raw=True)
+    assert n.shape == (1024, 1024, 3)
+    codes = n * 65535
+    np.testing.assert_allclose(codes, np.round(codes), atol=0.02)     # decoded as 16-bit codes
+    assert np.abs(n * 255 - np.round(n * 255)).max() > 0.1            # ... finer than 8 bits

@@ -1,0 +1,108 @@
+"""The pass layer: state isolation, readback orientation and precision, shader error mapping."""
+import numpy as np
+import pytest
+
+from playground import geometry, render
+from playground.passes import (ADD, MULTIPLY, Pass, Pipeline, ShaderError, Source, Target,
+                               Texture, run)
+
+VERT = Source("flat.vert", """
+in vec3 a_position;
+in vec2 a_uv;
+out vec2 v_uv;
+void main() { v_uv = a_uv; gl_Position = vec4(a_position.xy, 0.0, 1.0); }
+""")
+FRAG = Source("flat.frag", """
+uniform vec4 u_color;
+uniform sampler2D u_tex;
+in vec2 v_uv;
+out vec4 frag_color;
+void main() { frag_color = u_color * texture(u_tex, v_uv); }
+""")
+PIPE = Pipeline((VERT,), (FRAG,))
+
+
+def _quad(w=1.0):
+    return render.gpu_geometry(geometry.quad(w, w))
+
+
+def test_pass_leaves_no_state(ctx):
+    """A, then B with additive and multiplicative blending, then A again: A is bit-identical."""
+    target = Target(32, 32)
+    tex = Texture(np.linspace(0, 1, 16 * 16 * 3).reshape(16, 16, 3))
+    a = Pass(PIPE, target, _quad(1.5), uniforms={"u_color": (1.0, 0.5, 0.25, 1.0)},
+             textures={"u_tex": tex}, depth_test=False)
+    run(a)
+    first = target.read()
+    other, ones = Target(32, 32), Texture(np.ones((2, 2, 3)))
+    for blend, clear in ((ADD, (0.0, 0.0, 0.0, 0.0)), (MULTIPLY, None)):
+        run(Pass(PIPE, other, _quad(1.0), uniforms={"u_color": (3.0, 3.0, 3.0, 1.0)},
+                 textures={"u_tex": ones}, blend=blend, clear=clear, depth_test=False))
+    run(a)
+    assert np.array_equal(first, target.read())
+    # blending really happened in B (0 + 3, then 3 · 3), so the test could fail
+    assert other.read()[16, 16, 0] == 9.0
+
+
+def test_blend_modes_into_8bit_target(ctx):
+    """GL_ONE/GL_ONE adds and clamps at 1 in RGBA8; DST_COLOR/ZERO multiplies."""
+    tex = Texture(np.ones((2, 2, 3)))
+    t = Target(8, 8, precision="uint8")
+    run(Pass(PIPE, t, _quad(2.0), uniforms={"u_color": (0.6, 0.5, 0.2, 1.0)},
+             textures={"u_tex": tex}, depth_test=False))
+    run(Pass(PIPE, t, _quad(2.0), uniforms={"u_color": (0.6, 0.25, 0.2, 1.0)},
+             textures={"u_tex": tex}, blend=ADD, clear=None, depth_test=False))
+    got = t.read_float()[4, 4, :3]
+    np.testing.assert_allclose(got, [1.0, 0.75, 0.4], atol=1 / 255)
+    run(Pass(PIPE, t, _quad(2.0), uniforms={"u_color": (0.5, 0.5, 0.5, 1.0)},
+             textures={"u_tex": tex}, blend=MULTIPLY, clear=None, depth_test=False))
+    np.testing.assert_allclose(t.read_float()[4, 4, :3], [0.5, 0.375, 0.2], atol=1.5 / 255)
+
+
+def test_float_target_keeps_hdr_and_nan(ctx):
+    t = Target(4, 4)
+    t.fbo.clear(2.5, -1.0, float("nan"), 1.0)
+    px = t.read()
+    assert px.dtype == np.float32 and px[0, 0, 0] == 2.5 and px[0, 0, 1] == -1.0
+    assert np.isnan(px[0, 0, 2])
+
+
+def test_readback_is_top_row_first(ctx):
+    """A texture uploaded top-row-first and drawn over the target reads back the same way."""
+    img = np.zeros((8, 8, 3))
+    img[0, :, 0] = 1.0          # top row red
+    img[:, 0, 1] = 1.0          # left column green
+    t = Target(8, 8)
+    run(Pass(PIPE, t, _quad(2.0), uniforms={"u_color": (1, 1, 1, 1)},
+             textures={"u_tex": Texture(img)}, depth_test=False))
+    out = t.read()[..., :3]
+    np.testing.assert_array_equal(out, img.astype(np.float32))
+
+
+def test_uint8_texture_quantises_like_hardware(ctx):
+    """An 8-bit texture stores round(clamp(v) · 255) / 255, read here texel by texel."""
+    from playground.passes import Sampler
+    vals = np.array([0.0, 0.5, 1.0, 1.7, -0.2, 0.3])
+    t = Target(6, 1, depth=False)
+    run(Pass(PIPE, t, _quad(2.0), uniforms={"u_color": (1, 1, 1, 1)},
+             textures={"u_tex": (Texture(vals, precision="uint8"), Sampler("nearest"))},
+             depth_test=False))
+    expect = np.round(np.clip(vals, 0, 1) * 255) / 255
+    np.testing.assert_allclose(t.read()[0, :, 0], expect, atol=1e-6)
+
+
+@pytest.mark.parametrize("line", [3, 5])
+def test_shader_error_names_file_and_line(ctx, line):
+    body = ["vec3 shade(vec3 n) {", "    float x = 1.0;", "    return vec3(x);", "}", ""]
+    body[line - 1] = "    this is not glsl;"
+    student = Source("students/phong.frag", "\n".join(body))
+    main = Source("main.frag", "out vec4 c; void main() { c = vec4(shade(vec3(1.0)), 1.0); }")
+    with pytest.raises(ShaderError) as e:
+        run(Pass(Pipeline((VERT,), (student, main)), Target(2, 2), _quad()))
+    assert f"students/phong.frag:{line}" in str(e.value)
+
+
+def test_version_line_in_student_code_is_explained(ctx):
+    with pytest.raises(ShaderError, match="remove the '#version' line"):
+        run(Pass(Pipeline((VERT,), (Source("x.frag", "#version 330\nvoid main(){}"),)),
+                 Target(2, 2), _quad()))

@@ -1,0 +1,54 @@
+"""References: made by the code in the repo, reproduced by every solution here, robust to the
+differences another rasteriser or driver would make."""
+import copy
+
+import numpy as np
+import pytest
+
+from playground import checker, compare, lessons, references, scene
+
+LESSONS = lessons.all_lessons()
+
+
+@pytest.mark.parametrize("lesson", LESSONS, ids=lambda l: l.id)
+def test_references_are_current(lesson):
+    meta = references.meta(lesson)
+    assert meta["solution_sha256"] == lesson.solution_hash(), (
+        f"lessons/{lesson.id}/solution changed since its references were made: "
+        f"run `playground refs {lesson.id}`")
+    assert sorted(meta["scenes"]) == sorted(lesson.scenes)
+    for name in lesson.scenes:
+        ref = references.load(lesson)[name]
+        sc = lesson.scene(name)
+        assert ref.shape[:2] == (sc.height, sc.width) and np.isfinite(ref).all()
+
+
+@pytest.mark.parametrize("lesson", LESSONS, ids=lambda l: l.id)
+def test_solution_reproduces_references(lesson):
+    v = checker.check(lesson, lesson.solution_dir, with_flip=False)
+    assert v.passed, [c.messages for c in v.checks if not c.passed]
+    assert v.score == v.max_score > 0
+
+
+def _shifted(lesson, name, offset):
+    sc = lesson.scene(name)
+    d = copy.deepcopy(sc.to_dict())
+    d["camera"]["pixel_offset"] = offset
+    return scene.from_dict(d, name, sc.path)
+
+
+@pytest.mark.parametrize("lesson", LESSONS, ids=lambda l: l.id)
+def test_another_rasteriser_still_passes(lesson):
+    """Half-pixel edge shifts plus 1-LSB (8-bit) noise, as another Mesa or a GPU would give."""
+    rng = np.random.default_rng(7)
+    scenes = [_shifted(lesson, n, [0.5, -0.5]) for n in lesson.scenes]
+    rendered = checker.render_submission(lesson, lesson.solution_dir, scenes)
+    refs = references.load(lesson)
+    for name, img in rendered.items():
+        noisy = img + rng.choice([-1, 0, 1], size=img.shape) / 255.0
+        res = compare.compare(noisy, refs[name], lesson.tolerance_for(name), with_flip=False)
+        assert res.status != "fail", (name, res.figures)
+        # and the same tolerances do fail a visibly different image
+        worse = compare.compare(img * 1.15, refs[name], lesson.tolerance_for(name),
+                                with_flip=False)
+        assert worse.status == "fail", (name, worse.figures)
