@@ -141,11 +141,18 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
     scenes = [lesson.scene(n) for n in lesson.scenes]
     py = [f for f in lesson.student_files if f.endswith(".py") and f not in missing]
     handle = sandbox.start(lesson, submission, scenes, py) if py else None
-    # Everything that does not depend on the student's Python overlaps with the child's work.
-    refs = references.load(lesson)
-    from . import render as render_mod
-    aux = {sc.name: render_mod.aux_buffer(sc) for sc in scenes}
-    run = sandbox.wait(handle) if handle else sandbox.StudentRun()
+    try:
+        # Everything that does not depend on the student's Python overlaps with the child's work.
+        refs = references.load(lesson)
+        from . import render as render_mod
+        aux = {sc.name: render_mod.aux_buffer(sc) for sc in scenes}
+    finally:
+        run = sandbox.wait(handle) if handle else sandbox.StudentRun()   # never leave it running
+    missing_py = [f for f in lesson.student_files if f.endswith(".py") and f in missing]
+    if missing_py and not run.fatal:
+        # one reason, not one "was not computed" per call
+        run.fatal = (f"not checked: {', '.join(missing_py)} "
+                     f"{'is' if len(missing_py) == 1 else 'are'} missing (see the files check).")
     ctx = Context(lesson, submission, run, missing)
     mod = lesson.module()
     checks += mod.numeric_checks(ctx)

@@ -22,6 +22,11 @@ def _egl_diagnosis(exc: BaseException) -> str:
                        "/usr/lib64/dri", "/usr/lib/dri") if os.path.isdir(d)]
     devices = sorted(os.listdir("/dev/dri")) if os.path.isdir("/dev/dri") else []
     raw = str(exc).strip() or type(exc).__name__
+    env = {k: os.environ[k] for k in ("__EGL_VENDOR_LIBRARY_FILENAMES", "EGL_PLATFORM",
+                                      "LIBGL_ALWAYS_SOFTWARE", "MESA_LOADER_DRIVER_OVERRIDE")
+           if k in os.environ}
+    if env:
+        raw += f"; EGL-related environment: {env}"
     if "0x3001" in raw:
         raw += " (EGL_NOT_INITIALIZED: no EGL driver could open a display)"
     return (

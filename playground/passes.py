@@ -65,25 +65,33 @@ class Pipeline:
     fragment: tuple[Source, ...]
 
 
+# Source i's lines are numbered from i·LINE_STRIDE + 1. Drivers disagree on source-string numbers
+# (Mesa reports most semantic errors as string 0) but not on line numbers, so the line alone says
+# which file an error is in.
+LINE_STRIDE = 100_000
+
+
 def _assemble(sources) -> tuple[str, list[str]]:
-    # Each source gets its own GLSL source-string number so errors name the right file and line.
     names, parts = [], ["#version 330 core\n"]
     for i, src in enumerate(sources):
         if re.search(r"^\s*#\s*version", src.text, re.M):
             raise ShaderError(f"{src.name}: remove the '#version' line; the playground adds "
                               "'#version 330 core' itself before your code.")
         names.append(src.name)
-        parts.append(f"#line 1 {i}\n{src.text}\n")
+        parts.append(f"#line {i * LINE_STRIDE + 1} {i}\n{src.text}\n")
     return "".join(parts), names
 
 
 def _map_log(log: str, names: list[str]) -> str:
-    def name(i):
-        i = int(i)
-        return names[i] if 0 <= i < len(names) else f"<source {i}>"
-    log = re.sub(r"(?m)^(\d+):(\d+)\((\d+)\)", lambda m: f"{name(m[1])}:{m[2]}:{m[3]}", log)  # Mesa
-    log = re.sub(r"(?m)^(\d+)\((\d+)\)\s*:", lambda m: f"{name(m[1])}:{m[2]}:", log)        # NVIDIA
-    return log.strip()
+    def where(line):
+        i, n = divmod(int(line), LINE_STRIDE)
+        return f"{names[i] if 0 <= i < len(names) else '<generated>'}:{n}"
+    log = re.sub(r"(?m)^\s*\d+:(\d+)\((\d+)\)", lambda m: f"{where(m[1])}:{m[2]}", log)  # Mesa
+    log = re.sub(r"(?m)^\s*\d+\((\d+)\)\s*:", lambda m: f"{where(m[1])}:", log)         # NVIDIA
+    # keep the driver's messages, not moderngl's banner ("GLSL Compiler failed", "=====")
+    lines = [ln for ln in log.splitlines() if re.search(r"error|warning", ln, re.I)
+             and "Compiler failed" not in ln]
+    return "\n".join(lines or log.splitlines()).strip()
 
 
 _PROGRAMS: dict = {}
@@ -99,9 +107,8 @@ def program(pipeline: Pipeline):
             prog = gpu.context().program(vertex_shader=vs, fragment_shader=fs)
         except Exception as exc:
             text = str(exc)
-            stage, names = (fnames, fnames) if "fragment" in text.lower() else (vnames, vnames)
-            raise ShaderError(_map_log(text.split("\n", 1)[-1] if "\n" in text else text,
-                                       stage if stage else names)) from None
+            names = fnames if "fragment_shader" in text or "fragment" in text.lower() else vnames
+            raise ShaderError(_map_log(text, names)) from None
         _PROGRAMS[pipeline] = prog
     return prog
 

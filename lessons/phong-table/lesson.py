@@ -333,13 +333,8 @@ def _pixel_pipeline(ctx, main: str, vertex=None) -> Pipeline:
     if "shade" not in student.text:
         raise StudentError("phong.frag must define vec3 shade(vec3 n, vec3 l, vec3 v).")
     vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
-    # The declarations go in front of the student's code in the same GLSL source string, and
-    # `#line 1` restarts the count where phong.frag begins. Mesa reports every semantic error (an
-    # undeclared name, a type mismatch) as source string 0, so with uniforms.glsl as a source of
-    # its own the message would name uniforms.glsl, at the line of the student's mistake.
-    prelude = (HERE / "shaders" / "uniforms.glsl").read_text(encoding="utf-8")
-    student = Source(student.name, f"{prelude}\n#line 1\n{student.text}")
-    return Pipeline(tuple(vertex), (student, Source.file(HERE / "shaders" / main)))
+    return Pipeline(tuple(vertex), (Source.file(HERE / "shaders" / "uniforms.glsl"), student,
+                                    Source.file(HERE / "shaders" / main)))
 
 
 VERTEX_PATH = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),

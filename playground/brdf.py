@@ -1,0 +1,151 @@
+"""Analytic reflectance in float64 numpy: the truth the Torrance–Sparrow lesson is checked against.
+
+Conventions: unit vectors point away from the surface (n, l towards the light, v towards the
+viewer), h = (l + v)/|l + v|; cos α = n·l, cos β = n·v, cos δ = n·h, cos θ = h·l. Functions take
+cosines or arrays of row vectors (…, 3) and broadcast.
+
+Two normalisations, named:
+
+* the paper's **π form** (Heidrich & Seidel 1999, after Cook–Torrance), returned by
+  :func:`torrance_sparrow`:  L_o / L_i = F(cos θ) · D(cos δ) · G(cos α, cos β) / (π cos β), with the
+  Beckmann D = exp(−tan²δ / m²) / (m² cos⁴δ), whose ∫ D cos δ dω over the hemisphere is π;
+* the **modern microfacet BRDF**, :func:`microfacet_brdf`:  f = F · G · D̂ / (4 cos α cos β) with
+  D̂ = D / π (∫ D̂ cos δ dω = 1), so that L_o / L_i = f · cos α.
+
+The π form is 4× the modern one: torrance_sparrow = 4 · microfacet_brdf · cos α.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _dot(a, b):
+    return np.sum(np.asarray(a, dtype=np.float64) * np.asarray(b, dtype=np.float64), axis=-1)
+
+
+def _unit(v):
+    v = np.asarray(v, dtype=np.float64)
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-300)
+
+
+def half_vector(l, v):
+    """(l + v)/|l + v|; for l = −v, where h is undefined, the zero vector (so every cosine is 0)."""
+    return _unit(np.asarray(l, dtype=np.float64) + np.asarray(v, dtype=np.float64))
+
+
+def fresnel_dielectric_sp(cos_theta, eta):
+    """(R_s, R_p): reflectance of s- and p-polarised light at a dielectric interface.
+
+    ``eta`` = n_transmitted / n_incident (1.5 for glass in air). Total internal reflection
+    (eta < 1 past the critical angle) gives 1.
+    """
+    c = np.clip(np.abs(np.asarray(cos_theta, dtype=np.float64)), 0.0, 1.0)
+    eta = np.asarray(eta, dtype=np.float64)
+    sin2_t = (1.0 - c * c) / (eta * eta)
+    tir = (sin2_t >= 1.0) & (eta < 1.0)       # only from the denser side
+    ct = np.sqrt(np.clip(1.0 - sin2_t, 0.0, 1.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rs = ((c - eta * ct) / (c + eta * ct)) ** 2
+        rp = ((eta * c - ct) / (eta * c + ct)) ** 2
+    # 0/0 only at grazing incidence: total reflection, except for η = 1 (no interface at all)
+    none = np.abs(eta - 1.0) < 1e-12
+    rs = np.where(tir, 1.0, np.where(none, 0.0, np.nan_to_num(rs, nan=1.0)))
+    rp = np.where(tir, 1.0, np.where(none, 0.0, np.nan_to_num(rp, nan=1.0)))
+    return rs, rp
+
+
+def fresnel_dielectric(cos_theta, eta):
+    """Exact unpolarised Fresnel reflectance, (R_s + R_p)/2; 0.04 at normal incidence for η = 1.5."""
+    rs, rp = fresnel_dielectric_sp(cos_theta, eta)
+    return 0.5 * (rs + rp)
+
+
+def fresnel_conductor(cos_theta, n, k):
+    """Exact unpolarised Fresnel reflectance of a conductor with complex index n + ik (per channel:
+    pass arrays for RGB). Uses the complex form of the same equations as the dielectric."""
+    c = np.clip(np.abs(np.asarray(cos_theta, dtype=np.float64)), 0.0, 1.0)
+    eta = np.asarray(n, dtype=np.float64) + 1j * np.asarray(k, dtype=np.float64)
+    if eta.ndim:
+        c = c[..., None]              # a per-channel index adds a trailing channel axis
+    ct = np.sqrt(1.0 - (1.0 - c * c) / (eta * eta))
+    rs = np.abs((c - eta * ct) / (c + eta * ct)) ** 2
+    rp = np.abs((eta * c - ct) / (eta * c + ct)) ** 2
+    return 0.5 * (rs + rp)
+
+
+def fresnel_schlick(cos_theta, f0):
+    """Schlick's approximation F0 + (1 − F0)(1 − cos θ)^5."""
+    c = np.clip(np.asarray(cos_theta, dtype=np.float64), 0.0, 1.0)
+    return f0 + (1.0 - f0) * (1.0 - c) ** 5
+
+
+def beckmann(cos_delta, m):
+    """Beckmann distribution, Cook–Torrance normalisation: exp(−tan²δ/m²)/(m² cos⁴δ); 0 for
+    cos δ ≤ 0. Its ∫ D cos δ dω over the hemisphere is π."""
+    c = np.asarray(cos_delta, dtype=np.float64)
+    m = np.asarray(m, dtype=np.float64)
+    pos = c > 0.0
+    c2 = np.where(pos, c * c, 1.0)
+    tan2 = (1.0 - c2) / c2
+    with np.errstate(over="ignore", under="ignore"):
+        d = np.exp(-tan2 / (m * m)) / (m * m * c2 * c2)
+    return np.where(pos, d, 0.0)
+
+
+def smith_schlick_k(m):
+    """Schlick's fit of the Smith shadowing to Beckmann roughness: k = m·√(2/π)."""
+    return np.asarray(m, dtype=np.float64) * np.sqrt(2.0 / np.pi)
+
+
+def smith_schlick_g1(c, m):
+    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
+    k = smith_schlick_k(m)
+    return c / (c * (1.0 - k) + k)
+
+
+def smith_schlick_g(cos_alpha, cos_beta, m):
+    """G(cos α, cos β) = G1(cos α)·G1(cos β), G1(c) = c/(c(1−k) + k): depends on α and β only,
+    which is what makes the split into T1(cos θ, cos δ)·T2(cos α, cos β) exact."""
+    return smith_schlick_g1(cos_alpha, m) * smith_schlick_g1(cos_beta, m)
+
+
+def t1(cos_theta, cos_delta, m, eta):
+    """The paper's first table: F(cos θ)·D(cos δ)."""
+    return fresnel_dielectric(cos_theta, eta) * beckmann(cos_delta, m)
+
+
+def t2(cos_alpha, cos_beta, m):
+    """The paper's second table: G(cos α, cos β)/(π cos β); 0 where cos α ≤ 0 or cos β ≤ 0.
+
+    With Smith–Schlick G it stays finite as cos β → 0 (G1(β)/cos β → 1/k) but exceeds 1 for
+    small m, which an 8-bit table cannot hold."""
+    a = np.asarray(cos_alpha, dtype=np.float64)
+    b = np.asarray(cos_beta, dtype=np.float64)
+    ok = (a > 0.0) & (b > 0.0)
+    k = smith_schlick_k(m)
+    bb = np.where(ok, b, 1.0)
+    # G1(β)/cos β written without the division by cos β, so cos β → 0 is exact
+    val = smith_schlick_g1(a, m) / (np.pi * (bb * (1.0 - k) + k))
+    return np.where(ok, val, 0.0)
+
+
+def cosines(n, l, v):
+    """(cos α, cos β, cos δ, cos θ) for unit row vectors; h = 0 where l = −v."""
+    h = half_vector(l, v)
+    return _dot(n, l), _dot(n, v), _dot(n, h), _dot(h, l)
+
+
+def torrance_sparrow(n, l, v, m, eta):
+    """L_o / L_i in the paper's π form: F·D·G/(π cos β); 0 where cos α ≤ 0 or cos β ≤ 0."""
+    ca, cb, cd, ct = cosines(_unit(n), _unit(l), _unit(v))
+    return t1(ct, cd, m, eta) * t2(ca, cb, m)
+
+
+def microfacet_brdf(n, l, v, m, eta):
+    """The modern BRDF f = F·G·D̂/(4 cos α cos β), D̂ = D/π; 0 below either horizon."""
+    ca, cb, cd, ct = cosines(_unit(n), _unit(l), _unit(v))
+    ok = (ca > 0) & (cb > 0)
+    den = np.where(ok, 4.0 * ca * cb, 1.0)
+    f = fresnel_dielectric(ct, eta) * smith_schlick_g(ca, cb, m) * beckmann(cd, m) / np.pi / den
+    return np.where(ok, f, 0.0)
