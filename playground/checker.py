@@ -128,8 +128,13 @@ def _file_check(lesson, submission: Path) -> tuple[Check | None, list[str]]:
     return None, []
 
 
-def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = True) -> Verdict:
-    """Check a submission folder against a lesson's references; never raises for student errors."""
+def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = True,
+          started: "sandbox.Handle | None | bool" = False) -> Verdict:
+    """Check a submission folder against a lesson's references; never raises for student errors.
+
+    ``started`` is the child from :func:`sandbox.start_for` if the caller started it early
+    (``False``: start it here).
+    """
     t0 = time.perf_counter()
     if isinstance(lesson, str):
         lesson = lessons.get(lesson)
@@ -139,8 +144,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
     if file_check:
         checks.append(file_check)
     scenes = [lesson.scene(n) for n in lesson.scenes]
-    py = [f for f in lesson.student_files if f.endswith(".py") and f not in missing]
-    handle = sandbox.start(lesson, submission, scenes, py) if py else None
+    handle = sandbox.start_for(lesson, submission) if started is False else started
     try:
         # Everything that does not depend on the student's Python overlaps with the child's work.
         refs = references.load(lesson)

@@ -41,10 +41,13 @@ def print_verdict(v, out_dir) -> None:
 
 
 def cmd_check(a) -> int:
-    from .checker import check
+    from . import sandbox
     lesson = lessons.get(a.lesson)
+    # the student's child process first: it then runs while this one imports and sets up GL
+    started = sandbox.start_for(lesson, Path(a.submission))
+    from .checker import check
     out_dir = None if a.no_images else Path(a.output or OUT / "check" / lesson.id)
-    v = check(lesson, Path(a.submission), out_dir, with_flip=not a.no_flip)
+    v = check(lesson, Path(a.submission), out_dir, with_flip=not a.no_flip, started=started)
     if a.json:
         print(json.dumps(v.to_dict(), indent=2, default=str))
     else:

@@ -19,8 +19,6 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 PACKAGE_PARENT = Path(__file__).resolve().parent.parent
 
 
@@ -36,6 +34,16 @@ class StudentRun:
 class Handle:
     def __init__(self, proc, workdir: Path, timeout: float, started: float):
         self.proc, self.workdir, self.timeout, self.started = proc, workdir, timeout, started
+
+
+def start_for(lesson, submission: Path):
+    """Start the child for a submission's Python files that exist, or return None. Light on
+    imports (no numpy), so ``playground check`` can start it before anything else."""
+    submission = Path(submission)
+    py = [f for f in lesson.student_files if f.endswith(".py") and (submission / f).is_file()]
+    if not py:
+        return None
+    return start(lesson, submission, [lesson.scene(n) for n in lesson.scenes], py)
 
 
 def start(lesson, submission: Path, scenes, py_files) -> Handle:
@@ -88,6 +96,7 @@ def _wait(proc, timeout: float) -> bool:
 
 
 def wait(h: Handle) -> StudentRun:
+    import numpy as np
     run = StudentRun()
     timed_out = not _wait(h.proc, max(0.1, h.timeout - (time.perf_counter() - h.started)))
     _kill(h.proc)                       # also ends anything the student's code left running
