@@ -4,10 +4,10 @@ uniform sampler2D u_table;      // a W×1 GL_LUMINANCE texture: the table, GL_LI
 uniform vec3 u_specular;
 
 in vec3 v_primary;
-in float v_texcoord;
+in vec2 v_texcoord0;
 out vec4 frag_color;
 
 void main() {
-    vec3 texel = vec3(texture(u_table, vec2(v_texcoord, 0.5)).r);   // luminance: L -> (L, L, L)
+    vec3 texel = vec3(texture(u_table, v_texcoord0).r);   // luminance: L -> (L, L, L)
     frag_color = vec4(texenv_add(v_primary, texenv_modulate(u_specular, texel)), 1.0);
 }

@@ -79,6 +79,7 @@ class Context:
 
     def __init__(self, lesson, submission: Path, run: sandbox.StudentRun, missing: list[str]):
         self.lesson, self.submission, self.run, self.missing = lesson, submission, run, missing
+        self.stats: dict = {}        # scene name -> what render() built (tables, bytes, passes)
         self._failed_glsl: dict = {}
 
     def output(self, key: str, what: str) -> np.ndarray:
@@ -197,7 +198,8 @@ def _image_check(lesson, mod, sc, ctx, ref, aux, out_dir, with_flip) -> Check:
         return Check(name, "image", "fail", pts, [
             f"no reference image for scene {sc.name}: run `playground refs {lesson.id}`."])
     res = compare(img, ref, lesson.tolerance_for(sc.name), aux, with_flip)
-    check_ = Check(name, "image", res.status, pts, list(res.hints), res.figures)
+    figures = dict(res.figures, **({"render": ctx.stats[sc.name]} if sc.name in ctx.stats else {}))
+    check_ = Check(name, "image", res.status, pts, list(res.hints), figures)
     if out_dir is not None:
         from .report import write_compare
         check_.images = write_compare(Path(out_dir), sc.name, img, ref, res,

@@ -51,6 +51,7 @@ class Blend:
 
 ADD = Blend("one", "one")                  # glBlendFunc(GL_ONE, GL_ONE): an extra additive pass
 MULTIPLY = Blend("dst_color", "zero")      # glBlendFunc(GL_DST_COLOR, GL_ZERO): modulate by the frame
+DOUBLE = Blend("dst_color", "one")         # glBlendFunc(GL_DST_COLOR, GL_ONE): fb·src + fb, ×2 for src = 1
 
 
 @dataclass(frozen=True)
@@ -206,6 +207,24 @@ class Pass:
 
 
 _SAMPLERS: dict = {}
+_DEFAULTS: dict = {}
+
+
+def _reset_uniforms(prog, keep) -> None:
+    """Uniforms are program state in GL and would survive into the next pass that uses the same
+    program; every uniform a pass does not set is reset to zero, so a pass depends only on itself."""
+    import moderngl
+    zeros = _DEFAULTS.get(id(prog))
+    if zeros is None:
+        zeros = {}
+        for name in prog:
+            u = prog[name]
+            if isinstance(u, moderngl.Uniform):
+                zeros[name] = bytes(4 * u.dimension * max(1, u.array_length))
+        _DEFAULTS[id(prog)] = zeros
+    for name, data in zeros.items():
+        if name not in keep:
+            prog[name].write(data)
 
 
 def _sampler(desc: Sampler):
@@ -254,6 +273,7 @@ def run(p: Pass) -> None:
             units.append(unit)
             if name in prog:
                 prog[name].value = unit
+        _reset_uniforms(prog, set(p.uniforms) | set(p.textures))
         for name, value in p.uniforms.items():
             _set_uniform(prog, name, value)
         p.geometry.vao(prog).render(moderngl.TRIANGLES)

@@ -45,7 +45,7 @@ _GPU_MESHES: dict = {}
 
 
 def gpu_geometry(mesh: geometry.Mesh, **extra) -> Geometry:
-    """Upload a mesh; ``extra`` adds per-vertex attributes (e.g. a_texcoord). Cached when no extras."""
+    """Upload a mesh; ``extra`` adds per-vertex attributes (e.g. a_texcoord0). Cached when no extras."""
     if not extra:
         # keyed by identity; the cache holds the mesh too, so its id cannot be reused by another
         hit = _GPU_MESHES.get(id(mesh))
@@ -80,3 +80,25 @@ def fullscreen_quad() -> Geometry:
 
 
 _QUAD = geometry.quad(2.0, 2.0)
+
+
+GBUFFER = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
+                   (Source.file(SHADERS / "gbuffer.frag"),))
+
+
+def gbuffer(scene, s: SceneSetup | None = None) -> dict:
+    """Per pixel: unit normal, world position and coverage, for references evaluated in numpy
+    (float64) at exactly the points the rasteriser shades."""
+    s = s or setup(scene)
+    target = Target(scene.width, scene.height)
+    out = {}
+    try:
+        for what, name in ((0, "normal"), (1, "position")):
+            run(Pass(GBUFFER, target, gpu_geometry(s.mesh), uniforms={**s.uniforms(), "u_what": what}))
+            px = target.read()
+            out[name] = px[..., :3].astype(np.float64)
+        out["coverage"] = px[..., 3] > 0.5
+        out["view"] = s.camera.view_dir(out["position"].reshape(-1, 3)).reshape(out["position"].shape)
+        return out
+    finally:
+        target.release()

@@ -357,8 +357,9 @@ def render(scene, ctx) -> np.ndarray:
             key = f"{scene.name}/texcoords"
             coords = ctx.numeric(ctx.output(key, "texcoords"), "texcoords", 1, len(s.mesh.normals))
             size = len(table)
-            uniforms["u_texture_matrix"] = ((size - 1) / (2 * size), 0.5)
-            geo = rnd.gpu_geometry(s.mesh, a_texcoord=coords)
+            # s' = c (N-1)/(2N) + 1/2 puts c = ±1 on the end texels' centres; t' = 1/2
+            uniforms["u_texture_matrix0"] = ((size - 1) / (2 * size), 0.0, 0.5, 0.5)
+            geo = rnd.gpu_geometry(s.mesh, a_texcoord0=coords)
             run(Pass(VERTEX_PATH, target, geo, uniforms=uniforms, textures={"u_table": tex}))
         else:
             run(Pass(_pixel_pipeline(ctx, "pixel_main.frag"), target, rnd.gpu_geometry(s.mesh),

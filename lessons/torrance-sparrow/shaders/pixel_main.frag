@@ -1,0 +1,15 @@
+// The lesson's per-pixel entry point: hands the interpolated (NOT normalised) normal, the
+// direction to the light and the direction to the viewer to the student's shade().
+uniform vec3 u_light_dir;
+uniform vec3 u_eye;
+uniform vec3 u_forward;
+uniform int u_orthographic;
+
+in vec3 v_position;
+in vec3 v_normal;
+out vec4 frag_color;
+
+void main() {
+    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - v_position);
+    frag_color = vec4(shade(v_normal, u_light_dir, v), 1.0);
+}
