@@ -32,3 +32,16 @@ def check_latency(runs: int = 7, lesson_id: str = "phong-table") -> int:
           f"median {med:.3f} s over {runs} runs (min {min(times):.3f}, max {max(times):.3f}); "
           f"target <= 1.0 s: {'met' if med <= 1.0 else 'NOT met'}")
     return 0
+
+
+def lesson_bench(lesson, out, quick: bool = False, figures: bool = False) -> int:
+    """A lesson's own benchmark: ``lessons/<id>/bench.py`` with ``main(out, quick, figures)``."""
+    import importlib.util
+    path = lesson.path / "bench.py"
+    if not path.is_file():
+        from .lessons import LessonError
+        raise LessonError(f"lesson {lesson.id} has no benchmark ({path} does not exist)")
+    spec = importlib.util.spec_from_file_location(f"bench_{lesson.id.replace('-', '_')}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.main(out, quick, figures)

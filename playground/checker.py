@@ -99,14 +99,17 @@ class Context:
         return Source(name, path.read_text(encoding="utf-8", errors="replace"))
 
     def numeric(self, arr, what: str, ndim: int, length: int | None = None,
-                max_len: int = 1 << 16) -> np.ndarray:
-        """Validate a returned array: numeric, shape, finite. Returns float64."""
+                max_entries: int = 1 << 24) -> np.ndarray:
+        """Validate a returned array: numeric, shape, size, finite. Returns float64."""
         a = np.asarray(arr)
         if a.dtype.kind not in "fiub":
             raise StudentError(f"{what} must be a numeric array, got dtype {a.dtype}.")
-        if a.ndim != ndim or (length is not None and a.shape[0] != length) or a.size > max_len * 4:
+        if a.ndim != ndim or (length is not None and a.shape[0] != length):
             want = f"{ndim}-D" + (f" with {length} entries" if length is not None else "")
             raise StudentError(f"{what} must be a {want} array; yours has shape {a.shape}.")
+        if a.size > max_entries:
+            raise StudentError(f"{what} has {a.size} entries, more than the {max_entries} a "
+                               "texture here may hold; return a smaller array.")
         a = a.astype(np.float64)
         if not np.isfinite(a).all():
             i = int(np.argmin(np.isfinite(a).reshape(len(a), -1).all(axis=1)))

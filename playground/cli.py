@@ -149,10 +149,14 @@ def cmd_doctor(a) -> int:
 
 
 def cmd_bench(a) -> int:
-    from .bench import check_latency
-    if not a.check_latency:
-        raise UsageError("say what to measure: `playground bench --check-latency`")
-    return check_latency(a.runs)
+    if a.check_latency:
+        from .bench import check_latency
+        return check_latency(a.runs)
+    if not a.lesson:
+        raise UsageError("say what to measure: `playground bench --check-latency` or "
+                         "`playground bench LESSON` (lessons with a bench.py)")
+    from .bench import lesson_bench
+    return lesson_bench(lessons.get(a.lesson), OUT / "bench", a.quick, a.figures)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -192,9 +196,12 @@ def parser() -> argparse.ArgumentParser:
     s = sub.add_parser("doctor", help="say whether and how this machine can render")
     s.set_defaults(fn=cmd_doctor)
     s = sub.add_parser("bench", help="benchmarks (see the README for the figures)")
+    s.add_argument("lesson", nargs="?", help="run the lesson's own benchmark (its bench.py)")
     s.add_argument("--check-latency", action="store_true",
                    help="median wall time of a cold `playground check phong-table` process")
     s.add_argument("--runs", type=int, default=7)
+    s.add_argument("--quick", action="store_true", help="fewer sizes and repeats (a smoke run)")
+    s.add_argument("--figures", action="store_true", help="copy the plots into the lesson")
     s.set_defaults(fn=cmd_bench)
     return p
 

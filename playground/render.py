@@ -102,3 +102,17 @@ def gbuffer(scene, s: SceneSetup | None = None) -> dict:
         return out
     finally:
         target.release()
+
+
+def per_pixel(scene, radiance, s: SceneSetup | None = None) -> np.ndarray:
+    """A float64 reference image: ``radiance(n, l, v, light)`` evaluated at every covered pixel's
+    interpolated unit normal, with the scene's first light; (H, W, 4) with alpha = coverage."""
+    s = s or setup(scene)
+    g = gbuffer(scene, s)
+    cov = g["coverage"]
+    out = np.zeros((scene.height, scene.width, 4))
+    light = s.lights[0]
+    l = np.broadcast_to(light.direction, (int(cov.sum()), 3))
+    out[cov, :3] = radiance(g["normal"][cov], l, g["view"][cov], light)
+    out[cov, 3] = 1.0
+    return out

@@ -106,3 +106,15 @@ def test_version_line_in_student_code_is_explained(ctx):
     with pytest.raises(ShaderError, match="remove the '#version' line"):
         run(Pass(Pipeline((VERT,), (Source("x.frag", "#version 330\nvoid main(){}"),)),
                  Target(2, 2), _quad()))
+
+
+def test_uniforms_do_not_leak_between_passes(ctx):
+    """Uniforms are GL program state: a pass that does not set one sees zero, not the value the
+    previous pass with the same pipeline left behind."""
+    tex = Texture(np.ones((2, 2, 3)))
+    t = Target(4, 4)
+    run(Pass(PIPE, t, _quad(2.0), uniforms={"u_color": (0.5, 0.5, 0.5, 1.0)},
+             textures={"u_tex": tex}, depth_test=False))
+    assert t.read()[2, 2, 0] == 0.5
+    run(Pass(PIPE, t, _quad(2.0), textures={"u_tex": tex}, depth_test=False))
+    assert t.read()[2, 2, 0] == 0.0

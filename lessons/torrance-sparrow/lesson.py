@@ -91,7 +91,9 @@ def shade_truth(n, l, v, t1, t2, mat, mistake=None):
     if mistake == "half_texel":                 # u = c instead of (c (N-1) + 0.5)/N
         ct, cd = ct * w1 / (w1 - 1) - 0.5 / (w1 - 1), cd * w1 / (w1 - 1) - 0.5 / (w1 - 1)
         ca, cb = ca * w2 / (w2 - 1) - 0.5 / (w2 - 1), cb * w2 / (w2 - 1) - 0.5 / (w2 - 1)
-    a1, b1, a2, b2 = (cd, ct, cb, ca) if mistake == "lookup_transposed" else (ct, cd, ca, cb)
+    # one table's lookup swapped alone is a different picture from both swapped: model each
+    a1, b1 = (cd, ct) if mistake in ("lookup_transposed", "t1_lookup_swapped") else (ct, cd)
+    a2, b2 = (cb, ca) if mistake in ("lookup_transposed", "t2_lookup_swapped") else (ca, cb)
     spec = lookup2(t1, a1, b1) * lookup2(t2, a2, b2)
     lit = (coords_truth(n, l, v, cmist)[..., 2] > 0) & (coords_truth(n, l, v, cmist)[..., 3] > 0)
     spec = np.where(lit, spec, 0.0) * (mistake != "no_specular")
@@ -109,6 +111,10 @@ SHADER_MISTAKES = {
                   "u = (c (N - 1) + 0.5) / N.",
     "lookup_transposed": "the tables are looked up with their coordinates swapped: u_t1 takes "
                          "(cos θ, cos δ) as (s, t), u_t2 takes (cos α, cos β).",
+    "t1_lookup_swapped": "u_t1 is looked up with its coordinates swapped: it takes (cos θ, cos δ) "
+                         "as (s, t).",
+    "t2_lookup_swapped": "u_t2 is looked up with its coordinates swapped: it takes (cos α, cos β) "
+                         "as (s, t).",
     "unclamped_diffuse": "the diffuse term goes negative: clamp n·l with max(n·l, 0).",
 }
 
@@ -159,8 +165,8 @@ def compute(student, scene, call):
 # ---- numeric checks ----------------------------------------------------------------------------
 def _table(ctx, key, what):
     t = ctx.numeric(ctx.output(key, what), what, ndim=2)
-    if min(t.shape) < 2:
-        raise StudentError(f"{what} must be at least 2×2; yours is {t.shape}.")
+    if min(t.shape) < 2 or t.shape[0] != t.shape[1]:
+        raise StudentError(f"{what} must be square and at least 2×2; yours is {t.shape}.")
     return t
 
 
@@ -364,7 +370,8 @@ def _texmatrix(shape) -> tuple:
     return ((w - 1) / w, (h - 1) / h, 0.5 / w, 0.5 / h)
 
 
-def render(scene, ctx) -> np.ndarray:
+def build(scene, ctx):
+    """The passes of one scene, ready to run: (passes, target, resources to release)."""
     s = rnd.setup(scene)
     k1, k2, (m, eta, _) = _keys(scene)
     t1 = _table(ctx, k1, "t1_table")
@@ -375,29 +382,40 @@ def render(scene, ctx) -> np.ndarray:
     ct = constant_cos_theta(s) if scene.table.get("collapse", True) else None
     if ct is not None:                     # model only what the scene needs: T1 becomes 1D
         t1 = collapse_t1(t1, ct)
-    t1s, s1 = _scale(t1, scene.table.get("scale", False) and path != "pixel")
-    t2s, s2 = _scale(t2, scene.table.get("scale", False) and path != "pixel")
+    # scale factors: the fixed paths restore them by blending; a shader reads u_t1/u_t2_scale
+    t1s, s1 = _scale(t1, scene.table.get("scale", False))
+    t2s, s2 = _scale(t2, scene.table.get("scale", False))
     tex1, tex2 = table_texture(t1s, precision), table_texture(t2s, precision)
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
-    base = {**s.uniforms(), **_material_uniforms(mat, m, eta, t1.shape, t2.shape)}
-    passes = []
+    base = {**s.uniforms(), **_material_uniforms(mat, m, eta, t1.shape, t2.shape),
+            "u_t1_scale": s1, "u_t2_scale": s2}
     try:
         if path == "pixel":
-            passes.append(Pass(_pixel_pipeline(ctx, "pixel_main.frag"), target,
-                               rnd.gpu_geometry(s.mesh), uniforms=base,
-                               textures={"u_t1": tex1, "u_t2": tex2}))
+            passes = [Pass(_pixel_pipeline(ctx, "pixel_main.frag"), target,
+                           rnd.gpu_geometry(s.mesh), uniforms=base,
+                           textures={"u_t1": tex1, "u_t2": tex2})]
         else:
             passes = _fixed_passes(scene, ctx, s, base, tex1, tex2, t1.shape, t2.shape, s1 * s2,
                                    target, mat, path)
+    except BaseException:
+        for obj in (target, tex1, tex2):
+            obj.release()
+        raise
+    ctx.stats[scene.name] = {"path": path, "passes": len(passes),
+                             "cos_theta_constant": ct is not None,
+                             "t1_texels": list(t1.shape), "t2_texels": list(t2.shape),
+                             "table_bytes": tex1.nbytes + tex2.nbytes}
+    return passes, target, (target, tex1, tex2)
+
+
+def render(scene, ctx) -> np.ndarray:
+    passes, target, resources = build(scene, ctx)
+    try:
         for p in passes:
             run(p)
-        ctx.stats[scene.name] = {"path": path, "passes": len(passes),
-                                 "cos_theta_constant": ct is not None,
-                                 "t1_texels": list(t1.shape), "t2_texels": list(t2.shape),
-                                 "table_bytes": tex1.nbytes + tex2.nbytes}
         return target.read_float()
     finally:
-        for obj in (target, tex1, tex2):
+        for obj in resources:
             obj.release()
 
 

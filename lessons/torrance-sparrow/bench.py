@@ -1,0 +1,313 @@
+"""Speed against error for Torrance–Sparrow, and the 8-bit singularity, measured side by side.
+
+Run with ``playground bench torrance-sparrow [--quick] [--figures]``. Writes to ``out/bench/``:
+``ts_speed_error.csv``/``.md``/``.png`` (ms per frame vs error for every table resolution ×
+precision × path, pyrender as the baseline), ``ts_singularity.csv``/``.png`` (error against cos β
+for 8-bit tables with and without scale factors, and float tables). ``--figures`` also copies the
+two plots into this lesson's ``figures/``.
+"""
+from __future__ import annotations
+
+import csv
+import importlib.util
+import shutil
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from playground import brdf, gpu, lessons, render, scene as scene_mod
+from playground.camera import look_at
+from playground.checker import Context
+from playground.passes import Source, run
+from playground.sandbox import StudentRun
+
+HERE = Path(__file__).resolve().parent
+SIZES = (16, 32, 64, 128, 256, 512)
+PRECISIONS = ("uint8", "float16", "float32")
+GRAZING = 0.2                                   # the grazing band: pixels with cos β below this
+
+
+def _solution():
+    spec = importlib.util.spec_from_file_location("ts_solution", HERE / "solution" / "ts.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+class _BenchContext(Context):
+    """A Context fed in-process from the solution, optionally with another GLSL shade()."""
+
+    def __init__(self, lesson, outputs, glsl_file=None):
+        super().__init__(lesson, lesson.solution_dir, StudentRun(outputs=outputs), [])
+        self.glsl_file = glsl_file
+
+    def glsl(self, name):
+        return Source.file(self.glsl_file) if self.glsl_file else super().glsl(name)
+
+
+def _variant(base, name, **sections):
+    d = base.to_dict()
+    for sec, values in sections.items():
+        d[sec] = {**d.get(sec, {}), **values}
+    return scene_mod.from_dict(d, name, base.path)
+
+
+def _outputs(sol, mod, sc):
+    k1, k2, (m, eta, size) = mod._keys(sc)
+    out = {k1: sol.t1_table(m, eta, size), k2: sol.t2_table(m, size)}
+    if mod.uses_vertex_coords(sc):
+        s = render.setup(sc)
+        out[f"{sc.name}/texcoords"] = sol.texcoords(s.mesh.normals, s.lights[0].direction,
+                                                    s.camera.view_dir(s.mesh.positions))
+    return out
+
+
+def reference(sc) -> np.ndarray:
+    """Float64 radiance at every pixel: playground.brdf at the rasterised normals."""
+    m = sc.material
+
+    def radiance(n, l, v, light):
+        ts = brdf.torrance_sparrow(n, l, v, m["roughness"], m.get("eta", 1.5))
+        ca = np.maximum(np.sum(n * l, axis=1), 0.0)
+        return (np.asarray(m.get("ambient", [0, 0, 0])) + light.color
+                * (np.asarray(m["diffuse"]) * ca[:, None] + np.asarray(m["specular"]) * ts[:, None]))
+    return render.per_pixel(sc, radiance)
+
+
+def _time(passes, repeats) -> float:
+    ctx = gpu.context()
+    for p in passes:                             # warm-up: compile, upload, first draw
+        run(p)
+    ctx.finish()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for p in passes:
+            run(p)
+        ctx.finish()
+        times.append((time.perf_counter() - t) * 1000)
+    return statistics.median(times)
+
+
+def _measure(lesson, mod, sol, sc, ref, grazing, repeats, glsl_file=None) -> dict:
+    ctx = _BenchContext(lesson, _outputs(sol, mod, sc), glsl_file)
+    passes, target, resources = mod.build(sc, ctx)
+    try:
+        ms = _time(passes, repeats)
+        img = target.read_float()
+    finally:
+        for r in resources:
+            r.release()
+    cov = ref[..., 3] > 0
+    err = np.abs(img[..., :3] - ref[..., :3]).max(axis=2)
+    band = cov & grazing
+    return {"ms": ms, "rms": float(np.sqrt((err[cov] ** 2).mean())), "max": float(err[cov].max()),
+            "grazing_rms": float(np.sqrt((err[band] ** 2).mean())) if band.any() else float("nan"),
+            "table_bytes": ctx.stats[sc.name]["table_bytes"], "finite": bool(np.isfinite(img).all())}
+
+
+def _pyrender_ms(sc, repeats) -> float | None:
+    try:
+        import os
+        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+        import pyrender
+    except ImportError:
+        return None
+    s = render.setup(sc)
+    scn = pyrender.Scene(ambient_light=[0.02, 0.02, 0.02])
+    scn.add(pyrender.Mesh.from_trimesh(s.mesh.to_trimesh(), smooth=True))
+    scn.add(pyrender.OrthographicCamera(xmag=sc.camera["half_height"], ymag=sc.camera["half_height"]),
+            pose=np.linalg.inv(s.camera.view))
+    light_pose = np.linalg.inv(look_at(s.lights[0].direction, [0, 0, 0]))
+    scn.add(pyrender.DirectionalLight(intensity=3.0), pose=light_pose)
+    # Kept alive for the process: pyrender's delete() (also run by its __del__) calls eglTerminate on
+    # the display our own context shares (see tests/test_geometry.py).
+    r = _KEEP.setdefault((sc.width, sc.height), pyrender.OffscreenRenderer(sc.width, sc.height))
+    r.render(scn)
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        r.render(scn)                                       # includes pyrender's readback
+        times.append((time.perf_counter() - t) * 1000)
+    gpu.context()                                           # make ours current again
+    return statistics.median(times)
+
+
+_KEEP: dict = {}
+
+
+def speed_error(out: Path, quick: bool) -> list[dict]:
+    lesson = lessons.get("torrance-sparrow")
+    mod, sol = lesson.module(), _solution()
+    base = scene_mod.load(HERE / "figures" / "bench_torus.toml")
+    sizes = (32, 128) if quick else SIZES
+    repeats = 3 if quick else 9
+    ref = reference(base)
+    aux = render.aux_buffer(base)
+    grazing = aux[..., 1] < GRAZING
+    rows = []
+    for path, label in (("two_pass_diffuse", "per-vertex"), ("pixel", "per-pixel tables")):
+        for precision in PRECISIONS:
+            for size in sizes:
+                eight = precision == "uint8"
+                # scale factors on throughout: restored by blending passes (per vertex, 1999)
+                # or in the shader (per pixel), so tables in [0, 1] do not clamp
+                sc = _variant(base, base.name, table={"size": size, "precision": precision,
+                                                     "scale": True},
+                              render={"path": path,
+                                      "framebuffer": "uint8" if eight and path != "pixel"
+                                      else "float32"})
+                shader = HERE / "shaders" / "scaled_shade.glsl" if path == "pixel" else None
+                rows.append({"path": label, "precision": precision, "size": size,
+                             **_measure(lesson, mod, sol, sc, ref, grazing, repeats, shader)})
+    sc = _variant(base, base.name, table={"size": 16}, render={"path": "pixel"})
+    rows.append({"path": "per-pixel analytic", "precision": "float32", "size": 0,
+                 **_measure(lesson, mod, sol, sc, ref, grazing, repeats,
+                            HERE / "shaders" / "analytic_shade.glsl")})
+    ms = _pyrender_ms(base, repeats)
+    if ms is not None:
+        rows.append({"path": "pyrender (baseline, its own PBR shading)", "precision": "float32",
+                     "size": 0, "ms": ms, "rms": float("nan"), "max": float("nan"),
+                     "grazing_rms": float("nan"), "table_bytes": 0, "finite": True})
+    _pareto(rows)
+    _write_table(out / "ts_speed_error", rows, base, float(ref[..., :3].max()))
+    _plot_speed(out / "ts_speed_error.png", rows)
+    return rows
+
+
+def _pareto(rows):
+    pts = [r for r in rows if np.isfinite(r["rms"])]
+    for r in pts:
+        r["pareto"] = not any(o["ms"] <= r["ms"] and o["rms"] <= r["rms"] and o is not r
+                              and (o["ms"] < r["ms"] or o["rms"] < r["rms"]) for o in pts)
+
+
+def _write_table(stem: Path, rows, sc, peak):
+    keys = ["path", "precision", "size", "ms", "rms", "max", "grazing_rms", "table_bytes",
+            "pareto"]
+    with open(stem.with_suffix(".csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, keys, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    lines = [f"Torrance–Sparrow, {sc.width}×{sc.height}, m = {sc.material['roughness']}, on "
+             f"{gpu.info()['renderer']}; errors are absolute, in linear radiance, against float64 "
+             f"(the frame's peak radiance is {peak:.3g}); ms are medians with glFinish.", "",
+             "| path | precision | size | ms/frame | RMS | max | RMS cos β<0.2 | table bytes | Pareto |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['path']} | {r['precision']} | {r['size'] or '—'} | {r['ms']:.2f} | "
+                     f"{r['rms']:.2e} | {r['max']:.2e} | {r['grazing_rms']:.2e} | "
+                     f"{r['table_bytes']} | {'✓' if r.get('pareto') else ''} |")
+    stem.with_suffix(".md").write_text("\n".join(lines) + "\n")
+
+
+def _plot_speed(path, rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for (label, prec), marker in zip([(p, q) for p in ("per-vertex", "per-pixel tables")
+                                      for q in PRECISIONS], "ov^sDx"):
+        sel = [r for r in rows if r["path"] == label and r["precision"] == prec]
+        ax.plot([r["ms"] for r in sel], [r["rms"] for r in sel], marker=marker,
+                label=f"{label}, {prec}")
+        for r in sel:
+            ax.annotate(str(r["size"]), (r["ms"], r["rms"]), fontsize=6)
+    for r in rows:
+        if r["path"] == "per-pixel analytic":
+            ax.plot([r["ms"]], [r["rms"]], "k*", ms=10, label="per-pixel analytic")
+    ax.set_xlabel("ms per frame (median)")
+    ax.set_ylabel("RMS error vs float64 (linear radiance)")
+    ax.set_yscale("log")
+    ax.legend(fontsize=7)
+    ax.set_title("Torrance–Sparrow: speed against error (numbers: table size)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def singularity(out: Path, m: float = 0.2) -> list[dict]:
+    """Relative error of the specular highlight against cos β, for 8-bit tables clamped to [0, 1],
+    8-bit tables with scale factors restored in the combine step, and float tables, looked up per
+    pixel into a float frame (so that only the tables differ). A sphere is lit from 0° to 160°
+    away from the viewer: the highlight sweeps from the centre (cos β = 1) to the silhouette."""
+    lesson = lessons.get("torrance-sparrow")
+    mod, sol = lesson.module(), _solution()
+    base = scene_mod.load(HERE / "scenes" / "sphere_m030_grazing.toml")
+    edges = np.linspace(0, 1, 11)
+    configs = (("8-bit tables, clamped to [0, 1]", "uint8", False),
+               ("8-bit tables, scale factors restored", "uint8", True),
+               ("float16 tables", "float16", False),
+               ("float32 tables", "float32", False))
+    acc = {c[0]: [[] for _ in edges[:-1]] for c in configs}
+    for angle in range(0, 161, 20):
+        a = np.radians(angle)
+        v = render.setup(base).camera.view_dir()
+        side = np.cross(v, [1.0, 0.0, 0.0])
+        light = np.cos(a) * v + np.sin(a) * side / np.linalg.norm(side)
+        sc = _variant(base, base.name, output={"width": 160, "height": 160},
+                      material={"roughness": m, "diffuse": [0, 0, 0], "ambient": [0, 0, 0]})
+        d = sc.to_dict()
+        d["lights"] = [{"direction": list(light), "color": [1.0, 1.0, 1.0]}]
+        sc = scene_mod.from_dict(d, sc.name, sc.path)
+        ref = reference(sc)[..., :3].mean(axis=2)
+        nv = render.aux_buffer(sc)[..., 1]
+        for label, precision, scale in configs:
+            v_sc = _variant(sc, sc.name, table={"size": 256, "precision": precision, "scale": scale},
+                            render={"path": "pixel", "framebuffer": "float32"})
+            img = mod.render(v_sc, _BenchContext(lesson, _outputs(sol, mod, v_sc),
+                                                 HERE / "shaders" / "scaled_shade.glsl"))[..., :3]
+            truth = ref
+            sel = truth > 0.02 * truth.max()
+            rel = (img.mean(axis=2) - truth) / np.maximum(truth, 1e-9)
+            for i, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
+                acc[label][i].extend(rel[sel & (nv >= lo) & (nv < hi)].tolist())
+    rows = [{"tables": label, "cos_beta_lo": float(lo), "cos_beta_hi": float(hi),
+             "pixels": len(acc[label][i]),
+             "mean_relative_error": float(np.mean(acc[label][i])) if acc[label][i] else float("nan")}
+            for label in acc for i, (lo, hi) in enumerate(zip(edges[:-1], edges[1:]))]
+    with open(out / "ts_singularity.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for label in acc:
+        sel = [r for r in rows if r["tables"] == label and r["pixels"]]
+        ax.plot([(r["cos_beta_lo"] + r["cos_beta_hi"]) / 2 for r in sel],
+                [100 * r["mean_relative_error"] for r in sel], marker="o", label=label)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("cos β = n·v at the highlight (0 = silhouette)")
+    ax.set_ylabel("highlight error vs float64 (%)")
+    ax.set_title(f"m = {m}: where tables in [0, 1] clamp (per-pixel lookup, float frame)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "ts_singularity.png", dpi=110)
+    plt.close(fig)
+    return rows
+
+
+def main(out: Path, quick: bool = False, figures: bool = False) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    rows = speed_error(out, quick)
+    sing = singularity(out)
+    print((out / "ts_speed_error.md").read_text())
+    best = [r for r in rows if r.get("pareto")]
+    print("Pareto-best:", ", ".join(f"{r['path']} {r['precision']} {r['size'] or ''}".strip()
+                                    for r in best))
+    for label in dict.fromkeys(r["tables"] for r in sing):
+        band = [r for r in sing if r["tables"] == label and r["pixels"]]
+        print(f"{label:38} highlight error by cos β bin (%): " + " ".join(
+            f"{100 * r['mean_relative_error']:+.1f}" for r in band))
+    if not all(r["finite"] for r in rows):
+        print("NaN/Inf in a rendered frame")
+        return 1
+    if figures:
+        for name in ("ts_speed_error.png", "ts_speed_error.md", "ts_singularity.png"):
+            shutil.copy(out / name, HERE / "figures" / name)
+    print(f"wrote {out}/ts_speed_error.{{csv,md,png}} and ts_singularity.{{csv,png}}")
+    return 0

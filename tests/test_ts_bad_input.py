@@ -1,0 +1,128 @@
+"""Broken torrance-sparrow submissions: the check fails with a message that says what to fix, and
+never raises.
+
+Each case copies the reference solution into tmp_path and breaks one thing.
+"""
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from playground import checker, lessons
+
+LESSON = lessons.get("torrance-sparrow")
+NUMERIC = ("t1", "t2", "texcoords", "shader")
+PIXEL_PATH = [n for n in LESSON.scenes if LESSON.scene(n).render.get("path", "pixel") == "pixel"]
+PATH_1999 = [n for n in LESSON.scenes if n not in PIXEL_PATH]     # these use texcoords, not ts.frag
+
+
+@pytest.fixture
+def sub(tmp_path) -> Path:
+    dest = tmp_path / "submission"
+    shutil.copytree(LESSON.solution_dir, dest)
+    return dest
+
+
+def edit(path: Path, old: str, new: str) -> int:
+    """Replace the one occurrence of ``old``; returns the 1-based line where it started."""
+    text = path.read_text()
+    assert text.count(old) == 1, f"{old!r} not found once in {path}"
+    path.write_text(text.replace(old, new))
+    return text[:text.index(old)].count("\n") + 1
+
+
+def run_check(folder) -> checker.Verdict:
+    v = checker.check(LESSON, folder, out_dir=None, with_flip=False)
+    assert not v.passed
+    return v
+
+
+def messages(v: checker.Verdict, name: str) -> str:
+    found = [c for c in v.checks if c.name == name]
+    assert found, f"no check {name!r} in {[c.name for c in v.checks]}"
+    assert not found[0].passed, f"{name} passed"
+    assert found[0].messages, f"{name} failed without a message"
+    return "\n".join(found[0].messages)
+
+
+def passed(v: checker.Verdict, name: str) -> bool:
+    return next(c for c in v.checks if c.name == name).passed
+
+
+def table_sizes() -> set[int]:
+    return {int(LESSON.scene(n).table.get("size", 128)) for n in LESSON.scenes}
+
+
+def test_assumptions():
+    assert PIXEL_PATH and PATH_1999
+
+
+def test_t1_table_1d(sub):
+    edit(sub / "ts.py", "    return fresnel(c, eta)[:, None] * beckmann(c, m)[None, :]\n",
+         "    return fresnel(c, eta) * beckmann(c, m)\n")
+    v = run_check(sub)
+    msg = messages(v, "t1")
+    assert "t1_table" in msg and "must be a 2-D array" in msg
+    for size in table_sizes():
+        assert f"shape ({size},)" in msg, size
+    for name in LESSON.scenes:                      # every path needs T1
+        img = messages(v, f"image: {name}")
+        assert "not rendered" in img and "2-D" in img
+    assert all(passed(v, n) for n in ("t2", "texcoords", "shader"))
+
+
+def test_non_square_table(sub):
+    edit(sub / "ts.py", "    t[:, 0] = 0.0\n    return t\n",
+         "    t[:, 0] = 0.0\n    return t[:, ::2]\n")
+    v = run_check(sub)
+    msg = messages(v, "t2")
+    assert "must be square" in msg
+    for size in table_sizes():
+        assert f"({size}, {size // 2})" in msg, size
+    assert all(passed(v, n) for n in ("t1", "texcoords", "shader"))
+
+
+def test_texcoords_three_columns(sub):
+    edit(sub / "ts.py", "cos(h, l), cos(n, h), cos(n, l), cos(n, v)]",
+         "cos(h, l), cos(n, h), cos(n, l)]")
+    v = run_check(sub)
+    msg = messages(v, "texcoords")
+    shapes = re.findall(r"must have shape \((\d+), 4\); yours has \((\d+), 3\)", msg)
+    assert shapes and all(a == b for a, b in shapes), msg
+    for name in PATH_1999:
+        img = messages(v, f"image: {name}")
+        assert "not rendered" in img and "shape" in img
+    for name in PIXEL_PATH:                         # the per-pixel path does not use texcoords
+        assert passed(v, f"image: {name}"), name
+    assert all(passed(v, n) for n in ("t1", "t2", "shader"))
+
+
+def test_glsl_compile_error_names_student_line(sub):
+    line = edit(sub / "ts.frag", "float ca = dot(n, l)", "float ca = dot(n, light)")
+    v = run_check(sub)
+    msg = messages(v, "shader")
+    assert "does not compile" in msg
+    assert f"ts.frag:{line}:" in msg, msg
+    assert "light" in msg and "undeclared" in msg
+    # Only the student's file is named, and by its own line numbers.
+    named = set(re.findall(r"([\w./-]+\.(?:frag|glsl|vert)):\d+", msg))
+    assert named == {"ts.frag"}, named
+    for name in PIXEL_PATH:
+        assert f"ts.frag:{line}:" in messages(v, f"image: {name}")
+    for name in PATH_1999:                          # the 1999 paths use fixed-function stages
+        assert passed(v, f"image: {name}"), name
+    assert all(passed(v, n) for n in ("t1", "t2", "texcoords"))
+
+
+def test_exception_in_t2_table_names_file_and_line(sub):
+    line = edit(sub / "ts.py", "    t[0, :] = 0.0\n", "    t[size, :] = 0.0\n")
+    v = run_check(sub)
+    msg = messages(v, "t2")
+    assert f"ts.py:{line} in t2_table" in msg and "IndexError" in msg, msg
+    for name in LESSON.scenes:
+        img = messages(v, f"image: {name}")
+        assert "not rendered" in img and f"ts.py:{line}" in img
+    assert all(passed(v, n) for n in ("t1", "texcoords", "shader"))
