@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import gpu, images, lessons, references, sandbox
+from . import gpu, lessons, references, sandbox
 from .compare import compare
 from .passes import ShaderError, Source
 
@@ -72,6 +72,24 @@ class Verdict:
                 "score": self.score, "max_score": self.max_score, "seconds": self.seconds,
                 "messages": self.messages, "renderer": self.renderer, "student_output": self.log,
                 "checks": [c.to_dict() for c in self.checks]}
+
+
+def messages(fn, *args, shader: str | None = None) -> list[str]:
+    """Run one part of a lesson's numeric check: its messages, or the StudentError that stopped
+    it as one message; with ``shader`` (the student's GLSL file), a compile error too."""
+    try:
+        return list(fn(*args))
+    except StudentError as exc:
+        return [str(exc)]
+    except ShaderError as exc:
+        if shader is None:
+            raise
+        return [f"{shader} does not compile:\n{exc}"]
+
+
+def numeric_check(name: str, msgs: list[str], points, kind: str = "numeric") -> Check:
+    """Pass when there is nothing to say; repeated messages are shown once, in order."""
+    return Check(name, kind, "fail" if msgs else "pass", float(points), list(dict.fromkeys(msgs)))
 
 
 class Context:

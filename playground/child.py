@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import sys
 import traceback
 import types
@@ -16,8 +17,34 @@ def _limits(job):
         resource.setrlimit(resource.RLIMIT_AS, (mem, mem))
         cpu = int(job["cpu_limit_s"]) + 1
         resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu))
+        resource.setrlimit(resource.RLIMIT_FSIZE, (256 << 20, 256 << 20))   # no disk filling
     except (ImportError, ValueError, OSError):
         pass
+
+
+def _drop_privileges(job, out: Path) -> None:
+    """As root, become the job's unused uid before any student code runs: RLIMIT_NPROC then
+    binds (root ignores it), and the student can read and write only what anyone may plus the
+    copy of their own files. Everything the checker needs is imported before this."""
+    uid = job.get("uid")
+    if uid is None or os.geteuid() != 0:
+        return
+    import resource
+    # The interpreter's own library may be unreadable for that uid (a Python under /root):
+    # import what numpy and student code commonly pull in lazily while we still can.
+    for name in ("numpy.random", "numpy.linalg", "numpy.fft", "secrets", "math", "random",
+                 "itertools", "functools", "collections", "statistics", "fractions", "decimal",
+                 "inspect", "re", "time", "warnings", "linecache", "textwrap"):
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            pass
+    for p in [out, *out.rglob("*")]:
+        os.chown(p, uid, uid)
+    os.setgroups([])
+    os.setgid(uid)
+    os.setuid(uid)
+    resource.setrlimit(resource.RLIMIT_NPROC, (64, 64))
 
 
 def student_error(exc: BaseException, submission: Path, what: str) -> str:
@@ -52,6 +79,7 @@ def main(job_path: str) -> None:
     spec = importlib.util.spec_from_file_location("lesson_code", Path(job["lesson_dir"]) / "lesson.py")
     lesson = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(lesson)
+    _drop_privileges(job, out)
 
     sys.path.insert(0, str(submission))
     student = types.SimpleNamespace()

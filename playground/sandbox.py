@@ -32,8 +32,9 @@ class StudentRun:
 
 
 class Handle:
-    def __init__(self, proc, workdir: Path, timeout: float, started: float):
+    def __init__(self, proc, workdir: Path, timeout: float, started: float, uid=None):
         self.proc, self.workdir, self.timeout, self.started = proc, workdir, timeout, started
+        self.uid = uid
 
 
 def start_for(lesson, submission: Path):
@@ -46,12 +47,25 @@ def start_for(lesson, submission: Path):
     return start(lesson, submission, [lesson.scene(n) for n in lesson.scenes], py)
 
 
+MAX_FILE_BYTES = 4 << 20          # a student file larger than this is not copied (nor read)
+SANDBOX_UID_BASE = 61000          # when run as root, student code runs as an unused uid of its own
+
+
 def start(lesson, submission: Path, scenes, py_files) -> Handle:
     workdir = Path(tempfile.mkdtemp(prefix="playground-student-"))
-    job = {"lesson_dir": str(lesson.path), "submission": str(Path(submission).resolve()),
-           "files": list(py_files), "scenes": [s.to_dict() for s in scenes],
-           "out": str(workdir), "memory_limit_mb": lesson.memory_limit_mb,
-           "cpu_limit_s": lesson.time_limit + 1}
+    # The child sees a copy of the student's own files only: nothing else of the submission
+    # folder, no symbolic links (they are reported by the files check), nothing oversized.
+    copy = workdir / "submission"
+    copy.mkdir()
+    for name in lesson.student_files:
+        src = Path(submission) / name
+        if src.is_file() and not src.is_symlink() and src.stat().st_size <= MAX_FILE_BYTES:
+            shutil.copyfile(src, copy / name)
+    uid = SANDBOX_UID_BASE + os.getpid() % 1000 if os.geteuid() == 0 else None
+    job = {"lesson_dir": str(lesson.path), "submission": str(copy),
+           "files": [f for f in py_files if (copy / f).is_file()],
+           "scenes": [s.to_dict() for s in scenes], "out": str(workdir), "uid": uid,
+           "memory_limit_mb": lesson.memory_limit_mb, "cpu_limit_s": lesson.time_limit + 1}
     (workdir / "job.json").write_text(json.dumps(job))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(PACKAGE_PARENT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
@@ -62,15 +76,34 @@ def start(lesson, submission: Path, scenes, py_files) -> Handle:
                             stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                             cwd=workdir, env=env, close_fds=True, start_new_session=True)
     log.close()
-    return Handle(proc, workdir, lesson.time_limit, time.perf_counter())
+    return Handle(proc, workdir, lesson.time_limit, time.perf_counter(), uid)
 
 
-def _kill(proc):
+def _kill(proc, uid=None):
     try:
         os.killpg(proc.pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
         pass
     proc.wait()
+    if uid is not None:
+        # what escaped the process group (setsid, a fork storm) still runs as the sandbox uid
+        for _ in range(3):
+            pids = [int(p) for p in os.listdir("/proc") if p.isdigit() and _owner(p) == uid]
+            for pid in pids:
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except (ProcessLookupError, PermissionError):
+                    pass
+            if not pids:
+                break
+            time.sleep(0.05)
+
+
+def _owner(pid: str):
+    try:
+        return os.stat(f"/proc/{pid}").st_uid
+    except OSError:
+        return None
 
 
 def _wait(proc, timeout: float) -> bool:
@@ -99,7 +132,7 @@ def wait(h: Handle) -> StudentRun:
     import numpy as np
     run = StudentRun()
     timed_out = not _wait(h.proc, max(0.1, h.timeout - (time.perf_counter() - h.started)))
-    _kill(h.proc)                       # also ends anything the student's code left running
+    _kill(h.proc, h.uid)                # also ends anything the student's code left running
     run.seconds = time.perf_counter() - h.started
     try:
         run.log = (h.workdir / "log.txt").read_bytes()[-4000:].decode("utf-8", "replace")
@@ -134,9 +167,14 @@ def wait(h: Handle) -> StudentRun:
             code, f"the process ended with code {code}")
         run.fatal = f"Your Python code stopped during {pending['call']}: {why}."
     elif run.fatal is None and not any(r["event"] == "finished" for r in records):
-        run.fatal = ("Your Python code ended the checker's process before it finished "
-                     f"(exit code {h.proc.returncode}); do not call sys.exit() or os._exit(), "
-                     "and keep memory use below the limit.")
+        last = run.log.strip().splitlines()[-1] if run.log.strip() else ""
+        if "Traceback" in run.log and not any(r["event"] == "start" for r in records):
+            run.fatal = (f"The checker's child process failed before calling your code ({last}). "
+                         "This is a bug in the playground, not in your submission: report it.")
+        else:
+            run.fatal = ("Your Python code ended the checker's process before it finished "
+                         f"(exit code {h.proc.returncode}); do not call sys.exit() or "
+                         "os._exit(), and keep memory use below the limit.")
     shutil.rmtree(h.workdir, ignore_errors=True)
     return run
 

@@ -15,6 +15,9 @@ from pathlib import Path
 
 import pytest
 
+import lesson_helpers
+from lesson_helpers import (copy_solution, edit, glsl_files_named, messages, passed,
+                            pixel_path_scenes)
 from playground import checker, lessons
 
 LESSON = lessons.get("phong-table")
@@ -23,31 +26,11 @@ REPO = Path(__file__).resolve().parent.parent
 
 @pytest.fixture
 def sub(tmp_path) -> Path:
-    dest = tmp_path / "submission"
-    shutil.copytree(LESSON.solution_dir, dest)
-    return dest
-
-
-def edit(path: Path, old: str, new: str) -> int:
-    """Replace the one occurrence of ``old``; returns the 1-based line where it started."""
-    text = path.read_text()
-    assert text.count(old) == 1, f"{old!r} not found once in {path}"
-    path.write_text(text.replace(old, new))
-    return text[:text.index(old)].count("\n") + 1
+    return copy_solution(LESSON, tmp_path)
 
 
 def run_check(folder, lesson=LESSON) -> checker.Verdict:
-    v = checker.check(lesson, folder, out_dir=None, with_flip=False)
-    assert not v.passed
-    return v
-
-
-def messages(v: checker.Verdict, name: str) -> str:
-    found = [c for c in v.checks if c.name == name]
-    assert found, f"no check {name!r} in {[c.name for c in v.checks]}"
-    assert not found[0].passed, f"{name} passed"
-    assert found[0].messages, f"{name} failed without a message"
-    return "\n".join(found[0].messages)
+    return lesson_helpers.run_check(lesson, folder)
 
 
 def image_messages(v: checker.Verdict) -> list[str]:
@@ -68,11 +51,7 @@ def test_missing_glsl_file(sub):
     v = run_check(sub)
     assert "phong.frag" in messages(v, "files")
     assert "phong.frag is missing" in messages(v, "shader")
-    assert get_passed(v, "table")          # the Python part is still judged
-
-
-def get_passed(v, name) -> bool:
-    return next(c for c in v.checks if c.name == name).passed
+    assert passed(v, "table")          # the Python part is still judged
 
 
 def test_missing_function(sub):
@@ -112,14 +91,13 @@ def test_glsl_compile_error_names_student_line(sub):
     assert f"phong.frag:{line}:" in msg, msg
     assert "light" in msg and "undeclared" in msg
     # Only the student's file is named, and by its own line numbers.
-    named = set(re.findall(r"([\w./-]+\.(?:frag|glsl|vert)):\d+", msg))
+    named = glsl_files_named(msg)
     assert named == {"phong.frag"}, named
-    pixel_path = [f"image: {n}" for n in LESSON.scenes
-                  if LESSON.scene(n).render.get("path", "pixel") == "pixel"]
+    pixel_path = [f"image: {n}" for n in pixel_path_scenes(LESSON)]
     assert pixel_path
     for name in pixel_path:
         assert f"phong.frag:{line}:" in messages(v, name)
-    assert get_passed(v, "table") and get_passed(v, "texcoords")
+    assert passed(v, "table") and passed(v, "texcoords")
 
 
 def test_glsl_version_line(sub):

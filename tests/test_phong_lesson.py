@@ -6,12 +6,12 @@ one change in one file.
 """
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
-from playground import checker, lessons
+from lesson_helpers import Verdicts, get, student_module, submission_tests
+from playground import lessons
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions" / "phong-table"
 LESSON = lessons.get("phong-table")
@@ -49,50 +49,12 @@ IMAGE_HINTS = [
 
 CORRECT = ["float64_table", "table_2048", "analytic_shader"]
 
-_cache: dict = {}
+verdict = Verdicts(LESSON).get       # one check per folder for the whole module
 
-
-def verdict(folder: Path) -> checker.Verdict:
-    """One check per folder for the whole module (a check costs about a second)."""
-    if folder not in _cache:
-        _cache[folder] = checker.check(LESSON, folder, out_dir=None, with_flip=False)
-    return _cache[folder]
-
-
-def get(v: checker.Verdict, name: str) -> checker.Check:
-    found = [c for c in v.checks if c.name == name]
-    assert found, f"no check {name!r} in {[c.name for c in v.checks]}"
-    return found[0]
-
-
-def test_every_submission_is_listed():
-    on_disk = {p.name for p in SUBMISSIONS.iterdir() if p.is_dir()}
-    assert on_disk == set(WRONG) | set(CORRECT)
-
-
-def _body(path: Path) -> list[str]:
-    return path.read_text().splitlines()[1:]         # the first line is the file's title comment
-
-
-@pytest.mark.parametrize("name", sorted(set(WRONG) | set(CORRECT)))
-def test_submission_differs_from_solution_in_one_file(name):
-    changed = [f for f in LESSON.student_files
-               if _body(SUBMISSIONS / name / f) != _body(LESSON.solution_dir / f)]
-    assert len(changed) == 1, changed
-
-
-def test_reference_solution_passes():
-    v = verdict(LESSON.solution_dir)
-    assert v.passed, [(c.name, c.messages) for c in v.checks if not c.passed]
-    assert v.score == v.max_score > 0
-
-
-def test_starter_fails():
-    v = verdict(LESSON.path / "starter")
-    assert not v.passed
-    for name in NUMERIC:
-        assert not get(v, name).passed, name
-    assert any("should be 1" in m for m in get(v, "table").messages)
+# listed, one file changed, reference passes, starter fails, image hints, correct ones pass
+globals().update(submission_tests(LESSON, SUBMISSIONS, verdict, numeric=NUMERIC, wrong=WRONG,
+                                  correct=CORRECT, image_hints=IMAGE_HINTS,
+                                  starter_hint=("table", "should be 1")))
 
 
 @pytest.mark.parametrize("name", sorted(WRONG))
@@ -122,29 +84,9 @@ def test_unclamped_angle_table_is_told_to_clamp_too():
     assert all("max(c, 0)" in m for m in msgs), msgs
 
 
-@pytest.mark.parametrize("name,image,keyword", IMAGE_HINTS)
-def test_image_hint(name, image, keyword):
-    c = get(verdict(SUBMISSIONS / name), image)
-    assert not c.passed
-    assert any(keyword in m for m in c.messages), c.messages
-
-
-@pytest.mark.parametrize("name", CORRECT)
-def test_correct_submission_passes(name):
-    v = verdict(SUBMISSIONS / name)
-    assert v.passed, [(c.name, c.messages) for c in v.checks if not c.passed]
-
-
-def _student_module(folder: Path):
-    spec = importlib.util.spec_from_file_location(f"student_{folder.name}", folder / "phong.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_table_2048_really_ignores_the_size():
     # The premise of the table_2048 case: the engine accepts any table length >= 2.
-    mod = _student_module(SUBMISSIONS / "table_2048")
+    mod = student_module(SUBMISSIONS / "table_2048", "phong.py")
     assert {len(mod.phong_table(e, s)) for e, s in ((5.0, 1024), (30.0, 256))} == {2048}
 
 

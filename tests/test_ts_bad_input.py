@@ -6,50 +6,28 @@ Each case copies the reference solution into tmp_path and breaks one thing.
 from __future__ import annotations
 
 import re
-import shutil
 from pathlib import Path
 
 import pytest
 
+import lesson_helpers
+from lesson_helpers import (copy_solution, edit, glsl_files_named, messages, passed,
+                            pixel_path_scenes)
 from playground import checker, lessons
 
 LESSON = lessons.get("torrance-sparrow")
 NUMERIC = ("t1", "t2", "texcoords", "shader")
-PIXEL_PATH = [n for n in LESSON.scenes if LESSON.scene(n).render.get("path", "pixel") == "pixel"]
+PIXEL_PATH = pixel_path_scenes(LESSON)
 PATH_1999 = [n for n in LESSON.scenes if n not in PIXEL_PATH]     # these use texcoords, not ts.frag
 
 
 @pytest.fixture
 def sub(tmp_path) -> Path:
-    dest = tmp_path / "submission"
-    shutil.copytree(LESSON.solution_dir, dest)
-    return dest
-
-
-def edit(path: Path, old: str, new: str) -> int:
-    """Replace the one occurrence of ``old``; returns the 1-based line where it started."""
-    text = path.read_text()
-    assert text.count(old) == 1, f"{old!r} not found once in {path}"
-    path.write_text(text.replace(old, new))
-    return text[:text.index(old)].count("\n") + 1
+    return copy_solution(LESSON, tmp_path)
 
 
 def run_check(folder) -> checker.Verdict:
-    v = checker.check(LESSON, folder, out_dir=None, with_flip=False)
-    assert not v.passed
-    return v
-
-
-def messages(v: checker.Verdict, name: str) -> str:
-    found = [c for c in v.checks if c.name == name]
-    assert found, f"no check {name!r} in {[c.name for c in v.checks]}"
-    assert not found[0].passed, f"{name} passed"
-    assert found[0].messages, f"{name} failed without a message"
-    return "\n".join(found[0].messages)
-
-
-def passed(v: checker.Verdict, name: str) -> bool:
-    return next(c for c in v.checks if c.name == name).passed
+    return lesson_helpers.run_check(LESSON, folder)
 
 
 def table_sizes() -> set[int]:
@@ -108,7 +86,7 @@ def test_glsl_compile_error_names_student_line(sub):
     assert f"ts.frag:{line}:" in msg, msg
     assert "light" in msg and "undeclared" in msg
     # Only the student's file is named, and by its own line numbers.
-    named = set(re.findall(r"([\w./-]+\.(?:frag|glsl|vert)):\d+", msg))
+    named = glsl_files_named(msg)
     assert named == {"ts.frag"}, named
     for name in PIXEL_PATH:
         assert f"ts.frag:{line}:" in messages(v, f"image: {name}")

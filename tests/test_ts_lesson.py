@@ -6,12 +6,12 @@ with one change in one file.
 """
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
-from playground import checker, lessons
+from lesson_helpers import Verdicts, get, student_module, submission_tests
+from playground import lessons
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions" / "torrance-sparrow"
 LESSON = lessons.get("torrance-sparrow")
@@ -50,50 +50,12 @@ IMAGE_HINTS = [
 
 CORRECT = ["float64_alt", "big_tables", "analytic_shader"]
 
-_cache: dict = {}
+verdict = Verdicts(LESSON).get       # one check per folder for the whole module
 
-
-def verdict(folder: Path) -> checker.Verdict:
-    """One check per folder for the whole module (a check costs about a second)."""
-    if folder not in _cache:
-        _cache[folder] = checker.check(LESSON, folder, out_dir=None, with_flip=False)
-    return _cache[folder]
-
-
-def get(v: checker.Verdict, name: str) -> checker.Check:
-    found = [c for c in v.checks if c.name == name]
-    assert found, f"no check {name!r} in {[c.name for c in v.checks]}"
-    return found[0]
-
-
-def test_every_submission_is_listed():
-    on_disk = {p.name for p in SUBMISSIONS.iterdir() if p.is_dir()}
-    assert on_disk == set(WRONG) | set(CORRECT)
-
-
-def _body(path: Path) -> list[str]:
-    return path.read_text().splitlines()[1:]         # the first line is the file's title comment
-
-
-@pytest.mark.parametrize("name", sorted(set(WRONG) | set(CORRECT)))
-def test_submission_differs_from_solution_in_one_file(name):
-    changed = [f for f in LESSON.student_files
-               if _body(SUBMISSIONS / name / f) != _body(LESSON.solution_dir / f)]
-    assert len(changed) == 1, changed
-
-
-def test_reference_solution_passes():
-    v = verdict(LESSON.solution_dir)
-    assert v.passed, [(c.name, c.messages) for c in v.checks if not c.passed]
-    assert v.score == v.max_score > 0
-
-
-def test_starter_fails():
-    v = verdict(LESSON.path / "starter")
-    assert not v.passed
-    for name in NUMERIC:
-        assert not get(v, name).passed, name
-    assert any("no highlight" in m for m in get(v, "shader").messages)
+# listed, one file changed, reference passes, starter fails, image hints, correct ones pass
+globals().update(submission_tests(LESSON, SUBMISSIONS, verdict, numeric=NUMERIC, wrong=WRONG,
+                                  correct=CORRECT, image_hints=IMAGE_HINTS,
+                                  starter_hint=("shader", "no highlight")))
 
 
 @pytest.mark.parametrize("name", sorted(WRONG))
@@ -112,30 +74,10 @@ def test_wrong_submission_fails_with_fitting_hint(name):
     assert not others, others
 
 
-@pytest.mark.parametrize("name,image,keyword", IMAGE_HINTS)
-def test_image_hint(name, image, keyword):
-    c = get(verdict(SUBMISSIONS / name), image)
-    assert not c.passed
-    assert any(keyword in m for m in c.messages), c.messages
-
-
-@pytest.mark.parametrize("name", CORRECT)
-def test_correct_submission_passes(name):
-    v = verdict(SUBMISSIONS / name)
-    assert v.passed, [(c.name, c.messages) for c in v.checks if not c.passed]
-
-
-def _student_module(folder: Path):
-    spec = importlib.util.spec_from_file_location(f"student_{folder.name}", folder / "ts.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_big_tables_really_ignore_the_size():
     # The premise of the big_tables case: the engine takes any square table of at least 2×2 and
     # judges it against the truth at its own size.
-    mod = _student_module(SUBMISSIONS / "big_tables")
+    mod = student_module(SUBMISSIONS / "big_tables", "ts.py")
     for size in (16, 128):
         assert mod.t1_table(0.3, 1.5, size).shape == (2 * size, 2 * size)
         assert mod.t2_table(0.3, size).shape == (2 * size, 2 * size)

@@ -1,11 +1,10 @@
 """Torrance–Sparrow rendering against float64 truth: the four paths, constancy, hard cases."""
 import importlib.util
-import sys
 
 import numpy as np
 import pytest
 
-from playground import brdf, checker, lessons, render, scene as scene_mod
+from playground import lessons, render, scene as scene_mod
 
 LESSON = lessons.get("torrance-sparrow")
 MOD = LESSON.module()

@@ -13,9 +13,9 @@ import numpy as np
 
 from playground import render as rnd
 from playground.camera import normalize
-from playground.checker import Check, StudentError
+from playground.checker import Check, StudentError, messages, numeric_check
 from playground.diagnosis import explain
-from playground.passes import Pass, Pipeline, Sampler, ShaderError, Source, Target, Texture, run
+from playground.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
 
 HERE = Path(__file__).resolve().parent
 PROBE_SIZE, PROBE_EXPONENT, PROBE_TABLE = 256, 20.0, 256
@@ -279,15 +279,8 @@ def _shader_messages(ctx) -> list[str]:
 
 def numeric_checks(ctx) -> list[Check]:
     pts = ctx.lesson.points
-    table_msgs, coord_msgs, shader_msgs = [], [], []
-    seen = set()
-    for sc in _scenes(ctx):
-        try:
-            if _table_key(sc) not in seen:
-                seen.add(_table_key(sc))
-                table_msgs += _table_messages(ctx, sc)
-        except StudentError as exc:
-            table_msgs.append(str(exc))
+    tables = {_table_key(sc): sc for sc in _scenes(ctx)}       # each exponent and size once
+    table_msgs = [m for sc in tables.values() for m in messages(_table_messages, ctx, sc)]
     n, l, v, _ = probe_inputs()
     jobs = [(f"probe/texcoords/{m}", n, light[None], v, m,
              f"texcoords(…, model={m!r}) on test normals") for m, light in PROBE_LIGHTS.items()]
@@ -297,25 +290,11 @@ def numeric_checks(ctx) -> list[Check]:
             jobs.append((f"{sc.name}/texcoords", s.mesh.normals, s.lights[0].direction[None],
                          s.camera.view_dir(s.mesh.positions), sc.material.get("model", "phong"),
                          f"texcoords for scene {sc.name}"))
-    for key, *args in jobs:
-        try:
-            coord_msgs += _coords_messages(ctx, key, *args)
-        except StudentError as exc:
-            coord_msgs.append(str(exc))
-    try:
-        shader_msgs = _shader_messages(ctx)
-    except StudentError as exc:
-        shader_msgs = [str(exc)]
-    except ShaderError as exc:
-        shader_msgs = [f"phong.frag does not compile:\n{exc}"]
-    return [Check(name, "numeric" if name != "shader" else "shader", "fail" if msgs else "pass",
-                  float(pts.get(name, 2)), _dedupe(msgs))
-            for name, msgs in (("table", table_msgs), ("texcoords", coord_msgs),
-                               ("shader", shader_msgs))]
-
-
-def _dedupe(msgs):
-    return list(dict.fromkeys(msgs))
+    coord_msgs = [m for job in jobs for m in messages(_coords_messages, ctx, *job)]
+    return [numeric_check("table", table_msgs, pts.get("table", 2)),
+            numeric_check("texcoords", coord_msgs, pts.get("texcoords", 2)),
+            numeric_check("shader", messages(_shader_messages, ctx, shader="phong.frag"),
+                          pts.get("shader", 2), kind="shader")]
 
 
 # ---- parent process: the passes of one scene ---------------------------------------------------

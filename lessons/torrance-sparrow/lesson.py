@@ -13,9 +13,9 @@ import numpy as np
 from playground import brdf
 from playground import render as rnd
 from playground.camera import normalize
-from playground.checker import Check, StudentError
+from playground.checker import Check, StudentError, messages, numeric_check
 from playground.diagnosis import explain
-from playground.passes import (ADD, DOUBLE, MULTIPLY, Pass, Pipeline, Sampler, ShaderError, Source,
+from playground.passes import (ADD, DOUBLE, MULTIPLY, Pass, Pipeline, Sampler, Source,
                                Target, Texture, run)
 
 HERE = Path(__file__).resolve().parent
@@ -274,19 +274,13 @@ def _shader_messages(ctx) -> list[str]:
 def numeric_checks(ctx) -> list[Check]:
     pts = ctx.lesson.points
     scenes = [ctx.lesson.scene(name) for name in ctx.lesson.scenes]
-    t1_msgs, t2_msgs, coord_msgs = [], [], []
-    seen = set()
-    for sc in scenes:
-        k1, k2, (m, eta, size) = _keys(sc)
-        if k1 not in seen:
-            seen.add(k1)
-            t1_msgs += _table_messages(ctx, "t1", k1, f"t1_table({m:g}, {eta:g}, {size})",
-                                       lambda s, m=m, eta=eta: t1_truth(m, eta, s),
-                                       _t1_mistakes(m, eta))
-        if k2 not in seen:
-            seen.add(k2)
-            t2_msgs += _table_messages(ctx, "t2", k2, f"t2_table({m:g}, {size})",
-                                       lambda s, m=m: t2_truth(m, s), _t2_mistakes(m))
+    t1_msgs, t2_msgs = [], []
+    for (k1, k2, (m, eta, size)) in dict.fromkeys(_keys(sc) for sc in scenes):
+        t1_msgs += _table_messages(ctx, "t1", k1, f"t1_table({m:g}, {eta:g}, {size})",
+                                   lambda s, m=m, eta=eta: t1_truth(m, eta, s),
+                                   _t1_mistakes(m, eta))
+        t2_msgs += _table_messages(ctx, "t2", k2, f"t2_table({m:g}, {size})",
+                                   lambda s, m=m: t2_truth(m, s), _t2_mistakes(m))
     n, _, v, scale = probe_inputs()
     jobs = [(f"probe/texcoords/{i}", n * scale, light[None], v,
              f"texcoords(…) on test normals (light {i + 1})") for i, light in enumerate(PROBE_LIGHTS)]
@@ -295,22 +289,12 @@ def numeric_checks(ctx) -> list[Check]:
             s = rnd.setup(sc)
             jobs.append((f"{sc.name}/texcoords", s.mesh.normals, s.lights[0].direction[None],
                          s.camera.view_dir(s.mesh.positions), f"texcoords for scene {sc.name}"))
-    for key, *args in jobs:
-        try:
-            coord_msgs += _coords_messages(ctx, key, *args)
-        except StudentError as exc:
-            coord_msgs.append(str(exc))
-    try:
-        shader_msgs = _shader_messages(ctx)
-    except StudentError as exc:
-        shader_msgs = [str(exc)]
-    except ShaderError as exc:
-        shader_msgs = [f"ts.frag does not compile:\n{exc}"]
-    dedupe = lambda ms: list(dict.fromkeys(ms))           # noqa: E731
-    return [Check(name, "shader" if name == "shader" else "numeric", "fail" if msgs else "pass",
-                  float(pts.get(name, 2)), dedupe(msgs))
-            for name, msgs in (("t1", t1_msgs), ("t2", t2_msgs), ("texcoords", coord_msgs),
-                               ("shader", shader_msgs))]
+    coord_msgs = [m for job in jobs for m in messages(_coords_messages, ctx, *job)]
+    return [numeric_check("t1", t1_msgs, pts.get("t1", 2)),
+            numeric_check("t2", t2_msgs, pts.get("t2", 2)),
+            numeric_check("texcoords", coord_msgs, pts.get("texcoords", 2)),
+            numeric_check("shader", messages(_shader_messages, ctx, shader="ts.frag"),
+                          pts.get("shader", 2), kind="shader")]
 
 
 # ---- render ------------------------------------------------------------------------------------
