@@ -129,6 +129,24 @@ def cmd_export(a) -> int:
     return 0
 
 
+def cmd_grade(a) -> int:
+    from .grade import grade
+    verdicts = grade(Path(a.submissions), Path(a.output), a.lessons, a.jobs, a.timeout)
+    students = sorted({v["student"] for v in verdicts})
+    print(f"graded {len(students)} students × {len({v['lesson'] for v in verdicts})} lessons: "
+          f"{sum(v['passed'] for v in verdicts)}/{len(verdicts)} passed; results in {a.output}/ "
+          f"(gradebook.csv, junit.xml, report/index.html, students/*/results.json)")
+    return 0
+
+
+def cmd_bundle(a) -> int:
+    from .autograder import build
+    out = build(Path(a.output), a.lessons)
+    print(f"wrote {out}: upload it as the Gradescope autograder (setup.sh, run_autograder, the "
+          "checker and the reference images; no solutions)")
+    return 0
+
+
 def cmd_doctor(a) -> int:
     from . import gpu
     try:
@@ -152,6 +170,9 @@ def cmd_bench(a) -> int:
     if a.check_latency:
         from .bench import check_latency
         return check_latency(a.runs)
+    if a.grade_throughput:
+        from .bench import grade_throughput
+        return grade_throughput(a.students, a.jobs)
     if not a.lesson:
         raise UsageError("say what to measure: `playground bench --check-latency` or "
                          "`playground bench LESSON` (lessons with a bench.py)")
@@ -193,6 +214,18 @@ def parser() -> argparse.ArgumentParser:
     s = sub.add_parser("export-student", help="write a student pack: the project without solutions")
     s.add_argument("dir")
     s.set_defaults(fn=cmd_export)
+    s = sub.add_parser("grade", help="grade a class: one folder per student, one per lesson inside")
+    s.add_argument("submissions")
+    s.add_argument("-o", "--output", required=True, help="results folder")
+    s.add_argument("--lessons", nargs="+", help="only these lessons (default: all)")
+    s.add_argument("--jobs", type=int, default=1, help="submissions checked in parallel")
+    s.add_argument("--timeout", type=float, help="wall-clock seconds per student and lesson "
+                   "(default: the lesson's time limit + 30)")
+    s.set_defaults(fn=cmd_grade)
+    s = sub.add_parser("autograder-bundle", help="write a Gradescope autograder zip")
+    s.add_argument("-o", "--output", required=True)
+    s.add_argument("--lessons", nargs="+", help="only these lessons (default: all)")
+    s.set_defaults(fn=cmd_bundle)
     s = sub.add_parser("doctor", help="say whether and how this machine can render")
     s.set_defaults(fn=cmd_doctor)
     s = sub.add_parser("bench", help="benchmarks (see the README for the figures)")
@@ -200,6 +233,10 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--check-latency", action="store_true",
                    help="median wall time of a cold `playground check phong-table` process")
     s.add_argument("--runs", type=int, default=7)
+    s.add_argument("--grade-throughput", action="store_true",
+                   help="grade a synthetic class and report submissions per second")
+    s.add_argument("--students", type=int, default=200)
+    s.add_argument("--jobs", type=int, default=2)
     s.add_argument("--quick", action="store_true", help="fewer sizes and repeats (a smoke run)")
     s.add_argument("--figures", action="store_true", help="copy the plots into the lesson")
     s.set_defaults(fn=cmd_bench)
@@ -210,6 +247,7 @@ def main(argv=None) -> int:
     from .checker import StudentError
     from .export import ExportError
     from .gpu import GPUError
+    from .grade import GradeError
     from .images import ImageError
     from .passes import ShaderError
     from .scene import SceneError
@@ -220,7 +258,7 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     except (lessons.LessonError, SceneError, ImageError, GPUError, UsageError, ExportError,
-            OSError) as exc:
+            GradeError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 - a bug of ours: one paragraph, not a traceback

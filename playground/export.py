@@ -17,7 +17,7 @@ class ExportError(ValueError):
     pass
 
 
-def export_student(dest: Path) -> Path:
+def export_student(dest: Path, lesson_ids=None) -> Path:
     dest = Path(dest)
     if dest.exists() and any(dest.iterdir()):
         raise ExportError(f"{dest} exists and is not empty; choose a new folder (nothing was "
@@ -31,6 +31,8 @@ def export_student(dest: Path) -> Path:
             (dest / part).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / part)
     for lesson in lessons.all_lessons():
+        if lesson_ids and lesson.id not in lesson_ids:
+            continue
         shutil.copytree(lesson.path, dest / "lessons" / lesson.path.name,
                         ignore=shutil.ignore_patterns("solution", "__pycache__", "*.pyc"))
     leaked = [p for p in dest.rglob("solution") if p.is_dir()]

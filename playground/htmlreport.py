@@ -165,8 +165,8 @@ def _index(lessons: list[str], by_student: dict[str, list[dict]]) -> str:
         passed = len(done) == len(lessons) and all(v.get("passed") for v in done.values())
         grid.append(f'<tr class="{"passed" if passed else ""}"><th><a href="{page_name(name)}">'
                     f'{_esc(name)}</a></th>{"".join(cells)}<td>{_esc(_score(total))}</td></tr>')
-    return _page("Class report", f"<h1>Class report</h1>\n<p>{len(by_student)} students, "
-                 f"{len(lessons)} lessons.</p>\n<h2>Lessons</h2>\n<table>{''.join(rows)}</table>\n"
+    return _page("Class report", f"<h1>Class report</h1>\n<p>students: {len(by_student)}, "
+                 f"lessons: {len(lessons)}</p>\n<h2>Lessons</h2>\n<table>{''.join(rows)}</table>\n"
                  f"<h2>Students</h2>\n<table>{''.join(grid)}</table>")
 
 

@@ -140,3 +140,18 @@ def test_singularity_is_shown_and_fixed(tmp_path):
     for label, bound in (("8-bit tables, scale factors restored", 0.05), ("float32 tables", 0.01)):
         assert max(abs(r["mean_relative_error"]) for r in by[label]) < bound, label
     assert (tmp_path / "ts_singularity.png").is_file()
+
+
+@pytest.mark.parametrize("m", [0.01, 1.0])
+@pytest.mark.parametrize("path", ["pixel", "two_pass_diffuse"])
+def test_extreme_roughness_renders_finite(m, path):
+    """m → 0 (a near-mirror: T1 peaks at F/m², hundreds) and m = 1: the frame stays finite; at
+    m = 1 the per-pixel path also matches float64 (at m = 0.01 a 256-entry table cannot)."""
+    sc = variant("torus_m030", material={"roughness": m}, render={"path": path,
+                 "framebuffer": "float32"}, table={"size": 256, "scale": True})
+    img, _ = render_solution(sc)
+    assert np.isfinite(img).all() and img[..., :3].max() > 0
+    if path == "pixel" and m == 1.0:
+        ref = BENCH.reference(sc)
+        cov = ref[..., 3] > 0
+        assert np.abs(img[..., :3] - ref[..., :3])[cov].max() < 0.02

@@ -1,0 +1,217 @@
+"""``playground grade``: a whole class, one isolated process per student and lesson.
+
+Each (student, lesson) is checked by ``python -m playground.gradechild`` — a fresh process with a
+fresh EGL context, a wall-clock limit, no inherited file descriptors and a private temporary
+folder — which runs the very same :func:`playground.checker.check` as ``playground check`` (the
+student's Python runs one level further down, in the sandbox). This process only reads the JSON
+verdict the grade child prints and the pictures it wrote, and writes every result file itself.
+"""
+from __future__ import annotations
+
+import json
+import os
+import select
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from . import lessons as lessons_mod
+from .sandbox import MAX_FILE_BYTES, PACKAGE_PARENT
+
+
+class GradeError(ValueError):
+    pass
+
+
+def safe_id(name: str) -> str:
+    """A file-system-safe, deterministic id for a student folder name (which may be hostile or
+    not UTF-8): readable characters kept, the rest hex-escaped."""
+    raw = os.fsencode(name)
+    out = "".join(chr(b) if chr(b).isalnum() or chr(b) in "-_." else f"%{b:02x}" for b in raw)
+    return out.lstrip(".") or "%2e"
+
+
+def display_name(name: str) -> str:
+    return os.fsencode(name).decode("utf-8", "replace")
+
+
+def failed_verdict(lesson, student: str, message: str, seconds: float = 0.0) -> dict:
+    """Every check of the lesson at zero, with one reason (timeout, missing folder, …)."""
+    names = [k for k in lesson.points if k != "image"] + [f"image: {s}" for s in lesson.scenes]
+    checks = [{"name": n, "kind": "image" if n.startswith("image") else "numeric",
+               "status": "fail", "passed": False, "score": 0.0,
+               "max_score": float(lesson.points.get("image" if n.startswith("image") else n, 1)),
+               "messages": [message], "figures": {}, "images": {}} for n in names]
+    return {"student": display_name(student), "lesson": lesson.id, "passed": False,
+            "score": 0.0, "max_score": sum(c["max_score"] for c in checks), "seconds": seconds,
+            "messages": [message], "checks": checks, "student_output": ""}
+
+
+def _submission_problems(folder: Path, lesson) -> str | None:
+    if folder.is_symlink():
+        return f"{folder.name} is a symbolic link, not a folder: submit the files themselves."
+    if not folder.is_dir():
+        return f"no folder {lesson.id}/ in the submission: nothing was handed in for this lesson."
+    for name in lesson.student_files:
+        p = folder / name
+        if p.is_symlink():
+            return f"{name} is a symbolic link: submit the file itself."
+        if p.is_file() and p.stat().st_size > MAX_FILE_BYTES:
+            return (f"{name} is {p.stat().st_size} bytes, over the {MAX_FILE_BYTES} byte limit "
+                    "for a submitted file.")
+    return None
+
+
+def _read_lines(proc, deadline: float):
+    """The child's stdout, line by line, until it exits or the deadline passes."""
+    buf = b""
+    fd = proc.stdout.fileno()
+    while True:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return
+        ready, _, _ = select.select([fd], [], [], left)
+        if not ready:
+            return
+        chunk = os.read(fd, 1 << 16)
+        if not chunk:
+            if buf.strip():
+                yield buf
+            return
+        buf += chunk
+        *lines, buf = buf.split(b"\n")
+        yield from lines
+
+
+def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
+                  timeout: float | None) -> list[dict]:
+    """All lessons of one student in one grade child; a verdict per lesson, always."""
+    verdicts, todo = {}, []
+    for lesson in lessons:
+        problem = _submission_problems(folder / lesson.id, lesson)
+        if problem:
+            verdicts[lesson.id] = failed_verdict(lesson, student, problem)
+        else:
+            todo.append(lesson)
+    if todo:
+        verdicts.update(_run_child(student, folder, todo, out_dir, timeout))
+    return [verdicts[l.id] for l in lessons]
+
+
+def _run_child(student, folder, todo, out_dir, timeout) -> dict:
+    t0 = time.monotonic()
+    limit = timeout or sum(l.time_limit + 30 for l in todo)
+    work = Path(tempfile.mkdtemp(prefix="playground-grade-"))
+    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(work),
+           "PYTHONPATH": str(PACKAGE_PARENT), "PYTHONDONTWRITEBYTECODE": "1",
+           "PLAYGROUND_LESSONS": str(lessons_mod.root()), "OPENBLAS_NUM_THREADS": "1",
+           **{k: v for k, v in os.environ.items() if k.startswith(("EGL", "__EGL", "MESA",
+                                                                    "LIBGL", "GALLIUM", "LP_",
+                                                                    "OPENBLAS_CORETYPE"))}}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "playground.gradechild", str(folder), str(work / "out"),
+         *[l.id for l in todo]],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=work,
+        env=env, close_fds=True, start_new_session=True)
+    got = {}
+    try:
+        for line in _read_lines(proc, t0 + limit):
+            try:
+                v = json.loads(line.decode("utf-8"))
+            except (ValueError, UnicodeDecodeError):
+                continue
+            lesson = next((l for l in todo if isinstance(v, dict) and v.get("lesson") == l.id), None)
+            if lesson is not None and lesson.id not in got:
+                v["student"] = display_name(student)
+                _keep_pictures(v, work / "out", out_dir / lesson.id)
+                got[lesson.id] = v
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, 9)
+        proc.wait()
+        shutil.rmtree(work, ignore_errors=True)
+    timed_out = time.monotonic() - t0 >= limit
+    for lesson in todo:
+        if lesson.id not in got:
+            why = (f"grading stopped after {limit:g} s while checking {lesson.id}: a shader that "
+                   "never finishes (an endless loop in GLSL?) or code that hangs."
+                   if timed_out else f"the grader's child process ended without a verdict "
+                   f"(exit code {proc.returncode}).")
+            got[lesson.id] = failed_verdict(lesson, student, why, time.monotonic() - t0)
+            timed_out = False          # only the lesson in progress timed out; say so once
+    return got
+
+
+def _keep_pictures(v: dict, produced: Path, dest: Path) -> None:
+    """Copy the pictures the child wrote next to the results; drop any other path."""
+    for c in v.get("checks", []):
+        for key, src in list(c.get("images", {}).items()):
+            s = Path(src)
+            if s.is_file() and not s.is_symlink() and s.resolve().is_relative_to(produced.resolve()):
+                dest.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(s, dest / s.name)
+                c["images"][key] = str(dest / s.name)
+            else:
+                del c["images"][key]
+
+
+def _progress(total: int):
+    """A tqdm bar on a terminal, plain lines otherwise (CI logs, pipes)."""
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(total=total, unit="student", file=sys.stderr)
+        return lambda text: (bar.set_postfix_str(text, refresh=False), bar.update(1))
+    done = [0]
+
+    def line(text):
+        done[0] += 1
+        print(f"[{done[0]}/{total}] {text}", file=sys.stderr, flush=True)
+    return line
+
+
+def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
+          timeout: float | None = None) -> list[dict]:
+    submissions, results = Path(submissions), Path(results)
+    if not submissions.is_dir():
+        raise GradeError(f"{submissions} is not a folder of student folders")
+    if results.resolve().is_relative_to(submissions.resolve()):
+        raise GradeError(f"the results folder {results} must not be inside {submissions}")
+    chosen = [lessons_mod.get(i) for i in lesson_ids] if lesson_ids else lessons_mod.all_lessons()
+    students = sorted(p.name for p in submissions.iterdir() if p.is_dir() and not p.is_symlink())
+    results.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix="playground-results-", dir=results.parent))
+    tick = _progress(len(students))
+
+    def one(student):
+        vs = grade_student(student, submissions / student, chosen,
+                           staging / "students" / safe_id(student), timeout)
+        tick(f"{display_name(student)}: " + ", ".join(f"{v['lesson']} {v['score']:g}/"
+                                                      f"{v['max_score']:g}" for v in vs))
+        return vs
+
+    with ThreadPoolExecutor(max(1, jobs)) as pool:
+        verdicts = [_relative(v, staging) for vs in pool.map(one, students) for v in vs]
+    from .gradeoutput import write_all
+    write_all(staging, verdicts, chosen)
+    # the staged results replace earlier ones only once everything is written
+    for p in staging.iterdir():
+        dest = results / p.name
+        if dest.is_dir() and not dest.is_symlink():
+            shutil.rmtree(dest)
+        elif dest.exists() or dest.is_symlink():
+            dest.unlink()
+        p.rename(dest)
+    shutil.rmtree(staging, ignore_errors=True)
+    return verdicts
+
+
+def _relative(verdict: dict, base: Path) -> dict:
+    """Picture paths relative to the results folder, so it can be zipped and moved."""
+    for c in verdict["checks"]:
+        for k, path in c.get("images", {}).items():
+            c["images"][k] = str(Path(path).relative_to(base))
+    return verdict

@@ -1,0 +1,24 @@
+"""One student for ``playground grade``: check each lesson, print each verdict as one JSON line.
+
+A fresh process (fresh EGL context, reused for all of this student's lessons); the student's
+Python runs one level further down, in the sandbox, whose output never reaches this stdout.
+Each verdict is flushed as soon as it is made, so a lesson that hangs costs only itself and the
+lessons after it.
+"""
+import json
+import sys
+from pathlib import Path
+
+
+def main(student_dir: str, out_dir: str, *lesson_ids: str) -> int:
+    from . import checker, lessons
+    for lesson_id in lesson_ids:
+        folder = Path(student_dir) / lesson_id
+        verdict = checker.check(lessons.get(lesson_id), folder, Path(out_dir) / lesson_id)
+        sys.stdout.write(json.dumps(verdict.to_dict(), default=str) + "\n")
+        sys.stdout.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:]))

@@ -1,0 +1,77 @@
+"""The result files of ``playground grade``: per-student JSON verdicts, a gradebook CSV, a
+Gradescope ``results.json`` per student, a JUnit XML file and the static HTML report."""
+from __future__ import annotations
+
+import csv
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+VISIBILITIES = {"visible", "hidden", "after_due_date", "after_published"}
+
+
+def _sid(name: str) -> str:
+    from .grade import safe_id
+    return safe_id(name)
+
+
+def gradescope(verdicts: list[dict], lessons: dict) -> dict:
+    """One student's results in Gradescope's autograder format (results.json)."""
+    tests = []
+    for v in verdicts:
+        lesson = lessons[v["lesson"]]
+        vis = lesson.meta.get("visibility", {})
+        for i, c in enumerate(v["checks"], 1):
+            key = "image" if c["name"].startswith("image") else c["name"]
+            visibility = vis.get(c["name"], vis.get(key, "visible"))
+            tests.append({"name": f"{v['lesson']}: {c['name']}", "number": f"{lesson.order}.{i}",
+                          "score": c["score"], "max_score": c["max_score"],
+                          "status": "passed" if c["passed"] else "failed",
+                          "output": "\n".join(c["messages"]) or c["status"].upper(),
+                          "visibility": visibility if visibility in VISIBILITIES else "visible"})
+    return {"score": sum(v["score"] for v in verdicts),
+            "execution_time": round(sum(v.get("seconds", 0.0) for v in verdicts), 3),
+            "output": "\n".join(f"{v['lesson']}: {v['score']:g}/{v['max_score']:g}"
+                                for v in verdicts),
+            "stdout_visibility": "hidden", "tests": tests}
+
+
+def junit(verdicts: list[dict]) -> ET.ElementTree:
+    suites = ET.Element("testsuites", name="playground grade")
+    for lesson_id in dict.fromkeys(v["lesson"] for v in verdicts):
+        mine = [v for v in verdicts if v["lesson"] == lesson_id]
+        cases = [(v, c) for v in mine for c in v["checks"]]
+        suite = ET.SubElement(suites, "testsuite", name=lesson_id, tests=str(len(cases)),
+                              failures=str(sum(not c["passed"] for _, c in cases)),
+                              time=f"{sum(v.get('seconds', 0.0) for v in mine):.3f}")
+        for v, c in cases:
+            case = ET.SubElement(suite, "testcase", classname=f"{lesson_id}.{_sid(v['student'])}",
+                                 name=c["name"])
+            if not c["passed"]:
+                fail = ET.SubElement(case, "failure", message=(c["messages"] or ["failed"])[0][:500])
+                fail.text = "\n".join(c["messages"])
+    return ET.ElementTree(suites)
+
+
+def write_all(results: Path, verdicts: list[dict], lessons) -> None:
+    by_id = {l.id: l for l in lessons}
+    students = list(dict.fromkeys(v["student"] for v in verdicts))
+    for student in students:
+        mine = [v for v in verdicts if v["student"] == student]
+        folder = results / "students" / _sid(student)
+        folder.mkdir(parents=True, exist_ok=True)
+        for v in mine:
+            (folder / f"{v['lesson']}.json").write_text(json.dumps(v, indent=2, default=str))
+        (folder / "results.json").write_text(json.dumps(gradescope(mine, by_id), indent=2))
+    with open(results / "gradebook.csv", "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["student", "id"] + [l.id for l in lessons] + ["total", "max"])
+        for student in students:
+            mine = {v["lesson"]: v for v in verdicts if v["student"] == student}
+            row = [mine[l.id]["score"] if l.id in mine else "" for l in lessons]
+            w.writerow([student, _sid(student)] + row +
+                       [sum(v["score"] for v in mine.values()),
+                        sum(v["max_score"] for v in mine.values())])
+    junit(verdicts).write(results / "junit.xml", encoding="utf-8", xml_declaration=True)
+    from .htmlreport import write_html
+    write_html(results, verdicts)

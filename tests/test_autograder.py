@@ -1,0 +1,67 @@
+"""The Gradescope bundle: no solution inside, and its run_autograder grades a submission in a
+simulated /autograder layout (AUTOGRADER_ROOT points it at a temporary folder)."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+from playground import autograder, lessons
+
+LESSON = lessons.get("phong-table")
+SUBMISSIONS = lessons.REPO / "tests" / "submissions" / "phong-table"
+
+
+@pytest.fixture(scope="module")
+def bundle(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bundle") / "autograder.zip"
+    autograder.build(out, ["phong-table"])
+    return out
+
+
+def test_bundle_contents(bundle):
+    with zipfile.ZipFile(bundle) as z:
+        names = z.namelist()
+        assert "setup.sh" in names and "run_autograder" in names
+        assert z.getinfo("run_autograder").external_attr >> 16 & 0o111
+        assert "lessons/phong-table/reference/torus_phong_n5.exr" in names
+        assert not any("solution" in n.split("/") for n in names)
+        assert not any(n.startswith("tests/") for n in names)
+        assert not any(n.startswith("lessons/torrance-sparrow") for n in names)
+        solutions = {p.read_bytes() for p in LESSON.solution_dir.iterdir()}
+        assert not any(z.read(n) in solutions for n in names)
+        setup = z.read("setup.sh").decode()
+        assert "libegl1" in setup and "libgl1-mesa-dri" in setup and "pip install" in setup
+
+
+def _run(bundle, tmp_path, files_from):
+    root = tmp_path / "autograder"
+    with zipfile.ZipFile(bundle) as z:
+        z.extractall(root / "source")
+    shutil.copytree(files_from, root / "submission")
+    env = dict(os.environ, AUTOGRADER_ROOT=str(root), AUTOGRADER_PYTHON=sys.executable)
+    env.pop("PYTHONPATH", None)
+    r = subprocess.run(["bash", str(root / "source" / "run_autograder")], env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return json.loads((root / "results" / "results.json").read_text())
+
+
+def test_run_autograder_grades_a_correct_submission(bundle, tmp_path):
+    res = _run(bundle, tmp_path, LESSON.solution_dir)
+    assert res["score"] == sum(t["max_score"] for t in res["tests"]) == 12
+    for t in res["tests"]:
+        assert set(t) >= {"name", "number", "score", "max_score", "output", "visibility", "status"}
+        assert t["status"] == "passed" and t["visibility"] in {"visible", "hidden",
+                                                               "after_due_date", "after_published"}
+    assert res["execution_time"] > 0
+
+
+def test_run_autograder_grades_a_wrong_submission(bundle, tmp_path):
+    res = _run(bundle, tmp_path, SUBMISSIONS / "wrong_exponent")
+    table = next(t for t in res["tests"] if t["name"] == "phong-table: table")
+    assert table["status"] == "failed" and table["score"] == 0 and "exponent" in table["output"]
+    assert 0 < res["score"] < 12
