@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import gpu, lessons, references, sandbox
-from .compare import compare
+from .compare import attach_flip, compare
 from .passes import ShaderError, Source
 
 
@@ -151,11 +151,13 @@ def _file_check(lesson, submission: Path) -> tuple[Check | None, list[str]]:
 
 
 def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = True,
-          started: "sandbox.Handle | None | bool" = False) -> Verdict:
+          started: "sandbox.Handle | None | bool" = False, pictures: str = "all") -> Verdict:
     """Check a submission folder against a lesson's references; never raises for student errors.
 
     ``started`` is the child from :func:`sandbox.start_for` if the caller started it early
-    (``False``: start it here).
+    (``False``: start it here). ``pictures="failed"`` writes pictures (and computes FLIP, which
+    informs but never decides) only for images that do not pass — the grader's choice, since
+    most of a class passes most images; verdicts are the same either way.
     """
     t0 = time.perf_counter()
     if isinstance(lesson, str):
@@ -184,7 +186,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
     checks += mod.numeric_checks(ctx)
     for sc in scenes:
         checks.append(_image_check(lesson, mod, sc, ctx, refs.get(sc.name), aux[sc.name], out_dir,
-                                   with_flip))
+                                   with_flip, pictures))
     return Verdict(lesson.id, str(submission), checks, seconds=time.perf_counter() - t0,
                    renderer=gpu.info(), log=run.log)
 
@@ -208,7 +210,7 @@ def render_submission(lesson, submission, scenes) -> dict:
     return {sc.name: mod.render(sc, ctx) for sc in scenes}
 
 
-def _image_check(lesson, mod, sc, ctx, ref, aux, out_dir, with_flip) -> Check:
+def _image_check(lesson, mod, sc, ctx, ref, aux, out_dir, with_flip, pictures="all") -> Check:
     pts = float(lesson.points.get("image", 1))
     name = f"image: {sc.name}"
     try:
@@ -218,10 +220,13 @@ def _image_check(lesson, mod, sc, ctx, ref, aux, out_dir, with_flip) -> Check:
     if ref is None:
         return Check(name, "image", "fail", pts, [
             f"no reference image for scene {sc.name}: run `playground refs {lesson.id}`."])
-    res = compare(img, ref, lesson.tolerance_for(sc.name), aux, with_flip)
+    res = compare(img, ref, lesson.tolerance_for(sc.name), aux, with_flip=False)
+    wanted = pictures == "all" or (pictures == "failed" and res.status != "pass")
+    if with_flip and wanted:
+        attach_flip(res, img, ref)
     figures = dict(res.figures, **({"render": ctx.stats[sc.name]} if sc.name in ctx.stats else {}))
     check_ = Check(name, "image", res.status, pts, list(res.hints), figures)
-    if out_dir is not None:
+    if out_dir is not None and wanted:
         from .report import write_compare
         check_.images = write_compare(Path(out_dir), sc.name, img, ref, res,
                                       lesson.tolerance_for(sc.name))

@@ -83,13 +83,6 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
         "percent_over_warn": over_warn,
         "nonfinite_pixels": int(bad.sum()),
     }
-    fmap, shown = None, None
-    if with_flip:
-        shown = (display(a_f), display(r))
-        fmap, mean_flip = flip_error(*shown)
-        figures["flip_mean"] = mean_flip if fmap is not None else None
-        if fmap is None:
-            figures["flip_note"] = mean_flip
     if bad.any() or over_fail > tol["fail_percent"] or worst > tol["hard_fail"]:
         status = "fail"
     elif over_warn > tol["warn_percent"]:
@@ -97,7 +90,22 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
     else:
         status = "pass"
     hints = diagnose(a, r, err, tol, aux) if status == "fail" else []
-    return ImageResult(status, figures, hints, err, fmap, shown)
+    res = ImageResult(status, figures, hints, err)
+    if with_flip:
+        attach_flip(res, a_f, r)
+    return res
+
+
+def attach_flip(res: ImageResult, actual, reference) -> ImageResult:
+    """Add the FLIP map and mean to a result (they inform, they do not decide)."""
+    a = np.nan_to_num(np.asarray(actual, dtype=np.float64)[..., :3], nan=0.0, posinf=0.0,
+                      neginf=0.0)
+    res.display = (display(a), display(np.asarray(reference, dtype=np.float64)[..., :3]))
+    res.flip, mean_flip = flip_error(*res.display)
+    res.figures["flip_mean"] = mean_flip if res.flip is not None else None
+    if res.flip is None:
+        res.figures["flip_note"] = mean_flip
+    return res
 
 
 def diagnose(a, r, err, tol, aux=None) -> list[str]:

@@ -109,6 +109,8 @@ def _run_child(student, folder, todo, out_dir, timeout) -> dict:
     env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(work),
            "PYTHONPATH": str(PACKAGE_PARENT), "PYTHONDONTWRITEBYTECODE": "1",
            "PLAYGROUND_LESSONS": str(lessons_mod.root()), "OPENBLAS_NUM_THREADS": "1",
+           # llvmpipe's render threads only contend with the other jobs on small images
+           "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "0"),
            **{k: v for k, v in os.environ.items() if k.startswith(("EGL", "__EGL", "MESA",
                                                                     "LIBGL", "GALLIUM", "LP_",
                                                                     "OPENBLAS_CORETYPE"))}}

@@ -11,12 +11,17 @@ from pathlib import Path
 
 
 def main(student_dir: str, out_dir: str, *lesson_ids: str) -> int:
-    from . import checker, lessons
+    from . import checker, lessons, sandbox
+    zygote = sandbox.Zygote()                 # before any GL: it forks the sandbox children
     for lesson_id in lesson_ids:
         folder = Path(student_dir) / lesson_id
-        verdict = checker.check(lessons.get(lesson_id), folder, Path(out_dir) / lesson_id)
+        lesson = lessons.get(lesson_id)
+        verdict = checker.check(lesson, folder, Path(out_dir) / lesson_id,
+                                started=sandbox.start_for(lesson, folder, zygote),
+                                pictures="failed")
         sys.stdout.write(json.dumps(verdict.to_dict(), default=str) + "\n")
         sys.stdout.flush()
+    zygote.close()
     return 0
 
 

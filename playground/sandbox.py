@@ -37,21 +37,113 @@ class Handle:
         self.uid = uid
 
 
-def start_for(lesson, submission: Path):
+def start_for(lesson, submission: Path, zygote: "Zygote | None" = None):
     """Start the child for a submission's Python files that exist, or return None. Light on
     imports (no numpy), so ``playground check`` can start it before anything else."""
     submission = Path(submission)
     py = [f for f in lesson.student_files if f.endswith(".py") and (submission / f).is_file()]
     if not py:
         return None
-    return start(lesson, submission, [lesson.scene(n) for n in lesson.scenes], py)
+    return start(lesson, submission, [lesson.scene(n) for n in lesson.scenes], py, zygote)
 
 
 MAX_FILE_BYTES = 4 << 20          # a student file larger than this is not copied (nor read)
 SANDBOX_UID_BASE = 61000          # when run as root, student code runs as an unused uid of its own
 
 
-def start(lesson, submission: Path, scenes, py_files) -> Handle:
+class Zygote:
+    """A forked helper with numpy and the checker already imported that forks one sandbox child
+    per job: about 10 ms instead of a new interpreter's 0.25 s of CPU, which is what a grader
+    checking many lessons in one process pays most for. Create it before the GL context exists:
+    forking a process that has driver threads is unsafe. Jobs run one at a time."""
+
+    def __init__(self):
+        from . import child, scene  # noqa: F401 - imported here so that forks inherit them
+        import numpy  # noqa: F401
+        req_r, self.req = os.pipe()
+        self.rep, rep_w = os.pipe()
+        self.pid = os.fork()
+        if self.pid == 0:                          # the zygote
+            os.close(self.req)
+            os.close(self.rep)
+            _serve(req_r, rep_w)
+        os.close(req_r)
+        os.close(rep_w)
+        self.replies = os.fdopen(self.rep, "rb", buffering=0)
+
+    def spawn(self, job: Path, workdir: Path, log: Path) -> "_Forked":
+        os.write(self.req, f"{job}\t{workdir}\t{log}\n".encode())
+        return _Forked(int(self._line()), self)
+
+    def _line(self) -> str:
+        out = b""
+        while not out.endswith(b"\n"):
+            ch = self.replies.read(1)
+            if not ch:
+                raise RuntimeError("the sandbox zygote died")
+            out += ch
+        return out.decode().strip()
+
+    def close(self):
+        os.close(self.req)
+        self.replies.close()
+        os.waitpid(self.pid, 0)
+
+
+def _serve(req_r: int, rep_w: int):
+    """The zygote's loop: fork a child per request, report its pid, then its exit status."""
+    import traceback
+    requests = os.fdopen(req_r, "rb")
+    for line in requests:
+        job, workdir, log = line.decode().rstrip("\n").split("\t")
+        pid = os.fork()
+        if pid == 0:
+            code = 1
+            try:
+                os.setsid()
+                fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+                null = os.open(os.devnull, os.O_RDONLY)
+                os.dup2(null, 0)
+                os.dup2(fd, 1)
+                os.dup2(fd, 2)
+                os.closerange(3, 1 << 16)
+                os.chdir(workdir)
+                os.environ["HOME"] = workdir
+                sys.stdout = os.fdopen(1, "w", buffering=1)
+                sys.stderr = os.fdopen(2, "w", buffering=1)
+                from . import child
+                child.main(job)
+                code = 0
+            except SystemExit as exc:
+                code = exc.code if isinstance(exc.code, int) else 1
+            except BaseException:  # noqa: BLE001 - report it in the log, like an interpreter
+                traceback.print_exc()
+            finally:
+                os._exit(code)
+        os.write(rep_w, f"{pid}\n".encode())
+        _, status = os.waitpid(pid, 0)
+        code = -os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status)
+        os.write(rep_w, f"{code}\n".encode())
+    os._exit(0)
+
+
+class _Forked:
+    """A zygote's child, with the part of Popen's interface that wait() and _kill() use."""
+
+    def __init__(self, pid: int, zygote: Zygote):
+        self.pid, self.zygote, self.returncode = pid, zygote, None
+
+    def wait(self, timeout=None):
+        if self.returncode is None:
+            if timeout is not None:
+                ready, _, _ = select.select([self.zygote.rep], [], [], timeout)
+                if not ready:
+                    raise subprocess.TimeoutExpired("sandbox", timeout)
+            self.returncode = int(self.zygote._line())
+        return self.returncode
+
+
+def start(lesson, submission: Path, scenes, py_files, zygote: Zygote | None = None) -> Handle:
     workdir = Path(tempfile.mkdtemp(prefix="playground-student-"))
     # The child sees a copy of the student's own files only: nothing else of the submission
     # folder, no symbolic links (they are reported by the files check), nothing oversized.
@@ -71,6 +163,9 @@ def start(lesson, submission: Path, scenes, py_files) -> Handle:
         [str(PACKAGE_PARENT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
         OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1",
         HOME=str(workdir), MPLBACKEND="Agg")
+    if zygote is not None:
+        proc = zygote.spawn(workdir / "job.json", workdir, workdir / "log.txt")
+        return Handle(proc, workdir, lesson.time_limit, time.perf_counter(), uid)
     log = open(workdir / "log.txt", "wb")
     proc = subprocess.Popen([sys.executable, "-m", "playground.child", str(workdir / "job.json")],
                             stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
