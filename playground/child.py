@@ -22,6 +22,24 @@ def _limits(job):
         pass
 
 
+def _hide(paths) -> bool:
+    """In a mount namespace of this process's own, cover each path (the lessons' solution/
+    folders, the repository's tests/) with an empty read-only tmpfs, so student code cannot read
+    them. Needs root with CAP_SYS_ADMIN; without it nothing is hidden (use a student pack or the
+    autograder bundle, which hold no solutions)."""
+    if not paths:
+        return True
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    clone_newns, ms_rec, ms_private, ms_rdonly = 0x00020000, 0x4000, 1 << 18, 1
+    if libc.unshare(clone_newns) != 0:
+        return False
+    libc.mount(b"none", b"/", None, ms_rec | ms_private, None)   # keep the covers to ourselves
+    for p in paths:
+        libc.mount(b"tmpfs", os.fsencode(p), b"tmpfs", ms_rdonly, b"size=4k,mode=0555")
+    return True
+
+
 def _drop_privileges(job, out: Path) -> None:
     """As root, become the job's unused uid before any student code runs: RLIMIT_NPROC then
     binds (root ignores it), and the student can read and write only what anyone may plus the
@@ -39,6 +57,7 @@ def _drop_privileges(job, out: Path) -> None:
             importlib.import_module(name)
         except ImportError:
             pass
+    _hide(job.get("hide", []))
     for p in [out, *out.rglob("*")]:
         os.chown(p, uid, uid)
     os.setgroups([])

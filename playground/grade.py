@@ -20,6 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from . import lessons as lessons_mod
+from . import sandbox
 from .sandbox import MAX_FILE_BYTES, PACKAGE_PARENT
 
 
@@ -31,7 +32,10 @@ def safe_id(name: str) -> str:
     """A file-system-safe, deterministic id for a student folder name (which may be hostile or
     not UTF-8): readable characters kept, the rest hex-escaped."""
     raw = os.fsencode(name)
-    out = "".join(chr(b) if chr(b).isalnum() or chr(b) in "-_." else f"%{b:02x}" for b in raw)
+    # ASCII only: a byte >= 0x80 read as Latin-1 may be "alphanumeric" (ÿ), which made the id
+    # depend on how the name was decoded, and two names one id
+    out = "".join(chr(b) if (chr(b).isascii() and chr(b).isalnum()) or chr(b) in "-_." else
+                  f"%{b:02x}" for b in raw)
     return out.lstrip(".") or "%2e"
 
 
@@ -46,7 +50,7 @@ def failed_verdict(lesson, student: str, message: str, seconds: float = 0.0) -> 
                "status": "fail", "passed": False, "score": 0.0,
                "max_score": float(lesson.points.get("image" if n.startswith("image") else n, 1)),
                "messages": [message], "figures": {}, "images": {}} for n in names]
-    return {"student": display_name(student), "lesson": lesson.id, "passed": False,
+    return {"student": student, "lesson": lesson.id, "passed": False,
             "score": 0.0, "max_score": sum(c["max_score"] for c in checks), "seconds": seconds,
             "messages": [message], "checks": checks, "student_output": ""}
 
@@ -99,6 +103,11 @@ def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
             todo.append(lesson)
     if todo:
         verdicts.update(_run_child(student, folder, todo, out_dir, timeout))
+    for v in verdicts.values():
+        # the folder name exactly (a str with surrogate escapes if it is not UTF-8: the HTML
+        # report and the result files make it safe), and the id that names its result files;
+        # a display name (U+FFFD for bad bytes) would give two such students one name
+        v["student"], v["id"] = student, safe_id(student)
     return [verdicts[l.id] for l in lessons]
 
 
@@ -106,7 +115,11 @@ def _run_child(student, folder, todo, out_dir, timeout) -> dict:
     t0 = time.monotonic()
     limit = timeout or sum(l.time_limit + 30 for l in todo)
     work = Path(tempfile.mkdtemp(prefix="playground-grade-"))
-    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(work),
+    # The child's temporary folders (the sandbox's, with the student's files) go in here, so
+    # they are removed with it even when the child is killed; the sandbox uid must be able to
+    # pass through (not list) it to reach its own folder.
+    os.chmod(work, 0o711)
+    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(work), "TMPDIR": str(work),
            "PYTHONPATH": str(PACKAGE_PARENT), "PYTHONDONTWRITEBYTECODE": "1",
            "PLAYGROUND_LESSONS": str(lessons_mod.root()), "OPENBLAS_NUM_THREADS": "1",
            # llvmpipe's render threads only contend with the other jobs on small images
@@ -119,7 +132,7 @@ def _run_child(student, folder, todo, out_dir, timeout) -> dict:
          *[l.id for l in todo]],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=work,
         env=env, close_fds=True, start_new_session=True)
-    got = {}
+    got, killed = {}, False
     try:
         for line in _read_lines(proc, t0 + limit):
             try:
@@ -128,13 +141,18 @@ def _run_child(student, folder, todo, out_dir, timeout) -> dict:
                 continue
             lesson = next((l for l in todo if isinstance(v, dict) and v.get("lesson") == l.id), None)
             if lesson is not None and lesson.id not in got:
-                v["student"] = display_name(student)
                 _keep_pictures(v, work / "out", out_dir / lesson.id)
                 got[lesson.id] = v
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, 9)
+            killed = True
         proc.wait()
+        if killed or len(got) < len(todo):
+            # The student's code runs in its own session as the sandbox uid: killing the grade
+            # child's process group does not reach it (time.sleep(10**6) would outlive us), and
+            # the child died before its own clean-up could.
+            sandbox.kill_uid(sandbox.uid_for(proc.pid))
         shutil.rmtree(work, ignore_errors=True)
     timed_out = time.monotonic() - t0 >= limit
     for lesson in todo:

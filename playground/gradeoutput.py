@@ -10,9 +10,16 @@ from pathlib import Path
 VISIBILITIES = {"visible", "hidden", "after_due_date", "after_published"}
 
 
-def _sid(name: str) -> str:
+def _sid(v: dict) -> str:
     from .grade import safe_id
-    return safe_id(name)
+    return v.get("id") or safe_id(v["student"])
+
+
+def _shown(v: dict) -> dict:
+    """The verdict as written to a file: a name that is valid UTF-8 (bad bytes as U+FFFD); the
+    id tells such students apart."""
+    from .grade import display_name
+    return dict(v, student=display_name(v["student"]), id=_sid(v))
 
 
 def gradescope(verdicts: list[dict], lessons: dict) -> dict:
@@ -45,7 +52,7 @@ def junit(verdicts: list[dict]) -> ET.ElementTree:
                               failures=str(sum(not c["passed"] for _, c in cases)),
                               time=f"{sum(v.get('seconds', 0.0) for v in mine):.3f}")
         for v, c in cases:
-            case = ET.SubElement(suite, "testcase", classname=f"{lesson_id}.{_sid(v['student'])}",
+            case = ET.SubElement(suite, "testcase", classname=f"{lesson_id}.{_sid(v)}",
                                  name=c["name"])
             if not c["passed"]:
                 fail = ET.SubElement(case, "failure", message=(c["messages"] or ["failed"])[0][:500])
@@ -55,10 +62,11 @@ def junit(verdicts: list[dict]) -> ET.ElementTree:
 
 def write_all(results: Path, verdicts: list[dict], lessons) -> None:
     by_id = {l.id: l for l in lessons}
-    students = list(dict.fromkeys(v["student"] for v in verdicts))
-    for student in students:
-        mine = [v for v in verdicts if v["student"] == student]
-        folder = results / "students" / _sid(student)
+    # one student = one id (the folder name's bytes, escaped), not one display name
+    students = list(dict.fromkeys(_sid(v) for v in verdicts))
+    for sid in students:
+        mine = [_shown(v) for v in verdicts if _sid(v) == sid]
+        folder = results / "students" / sid
         folder.mkdir(parents=True, exist_ok=True)
         for v in mine:
             (folder / f"{v['lesson']}.json").write_text(json.dumps(v, indent=2, default=str))
@@ -66,10 +74,10 @@ def write_all(results: Path, verdicts: list[dict], lessons) -> None:
     with open(results / "gradebook.csv", "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(["student", "id"] + [l.id for l in lessons] + ["total", "max"])
-        for student in students:
-            mine = {v["lesson"]: v for v in verdicts if v["student"] == student}
+        for sid in students:
+            mine = {v["lesson"]: v for v in map(_shown, verdicts) if v["id"] == sid}
             row = [mine[l.id]["score"] if l.id in mine else "" for l in lessons]
-            w.writerow([student, _sid(student)] + row +
+            w.writerow([next(iter(mine.values()))["student"], sid] + row +
                        [sum(v["score"] for v in mine.values()),
                         sum(v["max_score"] for v in mine.values())])
     junit(verdicts).write(results / "junit.xml", encoding="utf-8", xml_declaration=True)

@@ -153,10 +153,11 @@ def start(lesson, submission: Path, scenes, py_files, zygote: Zygote | None = No
         src = Path(submission) / name
         if src.is_file() and not src.is_symlink() and src.stat().st_size <= MAX_FILE_BYTES:
             shutil.copyfile(src, copy / name)
-    uid = SANDBOX_UID_BASE + os.getpid() % 1000 if os.geteuid() == 0 else None
+    uid = uid_for(os.getpid())
     job = {"lesson_dir": str(lesson.path), "submission": str(copy),
            "files": [f for f in py_files if (copy / f).is_file()],
            "scenes": [s.to_dict() for s in scenes], "out": str(workdir), "uid": uid,
+           "hide": _hidden_paths() if uid is not None else [],
            "memory_limit_mb": lesson.memory_limit_mb, "cpu_limit_s": lesson.time_limit + 1}
     (workdir / "job.json").write_text(json.dumps(job))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
@@ -174,24 +175,46 @@ def start(lesson, submission: Path, scenes, py_files, zygote: Zygote | None = No
     return Handle(proc, workdir, lesson.time_limit, time.perf_counter(), uid)
 
 
+def uid_for(pid: int):
+    """The uid that student code started by process ``pid`` runs as (None unless root)."""
+    return SANDBOX_UID_BASE + pid % 1000 if os.geteuid() == 0 else None
+
+
+def _hidden_paths() -> list[str]:
+    """What student code must not read: every lesson's solution/ and the repository's tests/
+    (its correct submissions are solutions too)."""
+    from . import lessons
+    root = lessons.root()
+    found = [p for p in root.glob("*/solution") if p.is_dir()] if root.is_dir() else []
+    tests = PACKAGE_PARENT / "tests"
+    return [str(p) for p in found + ([tests] if tests.is_dir() else [])]
+
+
 def _kill(proc, uid=None):
     try:
         os.killpg(proc.pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
         pass
     proc.wait()
-    if uid is not None:
-        # what escaped the process group (setsid, a fork storm) still runs as the sandbox uid
-        for _ in range(3):
-            pids = [int(p) for p in os.listdir("/proc") if p.isdigit() and _owner(p) == uid]
-            for pid in pids:
-                try:
-                    os.kill(pid, signal.SIGKILL)
-                except (ProcessLookupError, PermissionError):
-                    pass
-            if not pids:
-                break
-            time.sleep(0.05)
+    kill_uid(uid)
+
+
+def kill_uid(uid) -> None:
+    """SIGKILL every process of a sandbox uid: what escaped the process group (setsid, a fork
+    storm) still runs as that uid. Also used by the grader when it had to kill a grade child,
+    whose own clean-up then never ran."""
+    if uid is None:
+        return
+    for _ in range(20):                # until none is left: one may fork while we kill
+        pids = [int(p) for p in os.listdir("/proc") if p.isdigit() and _owner(p) == uid]
+        for pid in pids:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        if not pids:
+            break
+        time.sleep(0.05)
 
 
 def _owner(pid: str):
