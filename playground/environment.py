@@ -1,0 +1,157 @@
+"""Environments: a procedural default defined as a function of direction, and lat-long images.
+
+Directions follow :mod:`playground.envmap` (y up, pointing away from the surface, towards what is
+seen); radiance is linear RGB, float64 from the functions here.
+
+The default environment is built to make mistakes visible, not to look real: an 8 × 16 checker in
+latitude × longitude, each longitude column its own hue, with thin dark grid lines every 22.5°
+(a wrong orientation, a mirrored map, distortion and seams all show), over a sky that brightens
+towards +y, a darker ground below the horizon and one small, very bright sun.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import envmap, images
+
+SUN_DIRECTION = np.array([np.sin(np.radians(30)) * np.cos(np.radians(35)), np.sin(np.radians(35)),
+                          -np.cos(np.radians(30)) * np.cos(np.radians(35))])
+"""Towards the sun: 35° above the horizon, 30° to the right (+x) of the −z view direction."""
+SUN_RADIUS_DEG = 1.5          # about three times the real sun, so that small maps still resolve it
+SUN_RADIANCE = np.array([500.0, 480.0, 440.0])
+SKY_HORIZON = np.array([0.60, 0.70, 0.85])
+SKY_ZENITH = np.array([0.90, 1.20, 2.00])
+GROUND = np.array([0.30, 0.24, 0.18])
+CELLS = (8, 16)               # checker cells in latitude (from +y) and longitude (from −z)
+LINE_DEG = 0.4                # grid line half-width, as an angle on the sphere
+NEGATIVE_FLOOR = 1e-3         # negatives this small are always compression noise, set to 0 ...
+NEGATIVE_RELATIVE = 0.02      # ... and so are those within 2 % of the brightest texel around them
+
+
+class EnvironmentMapError(images.ImageError):
+    """A lat-long file that was read but cannot be used; the message names the file and the fix.
+    A subclass of :class:`playground.images.ImageError` (a ValueError), which load_latlong lets
+    through for files that cannot be read at all."""
+
+
+def _hues(n):
+    """n distinct, moderately saturated colours around the hue circle (mean about 1)."""
+    h = np.arange(n)[:, None] / n + np.array([0.0, -1 / 3, 1 / 3])
+    return 0.75 + 0.25 * np.cos(2 * np.pi * h)
+
+
+def default_environment(dirs) -> np.ndarray:
+    """Linear radiance (..., 3) of the default environment in the directions ``dirs`` (..., 3).
+
+    Everything is strictly positive and finite; the sun (radiance :data:`SUN_RADIANCE`, a disk of
+    :data:`SUN_RADIUS_DEG` around :data:`SUN_DIRECTION`) is the only value above about 2.
+    """
+    d = envmap.directions(dirs)
+    y = d[..., 1]
+    sky = SKY_HORIZON + (SKY_ZENITH - SKY_HORIZON) * np.sqrt(np.clip(y, 0.0, 1.0))[..., None]
+    ground = GROUND * (0.8 + 0.2 * np.clip(-y, 0.0, 1.0))[..., None]    # lighter towards the nadir
+    base = np.where((y >= 0.0)[..., None], sky, ground)
+
+    u, v = envmap.latlong_coords(d)
+    theta, phi = np.pi * v, 2 * np.pi * u
+    n_lat, n_lon = CELLS
+    i_lat = np.minimum((v * n_lat).astype(int), n_lat - 1)
+    i_lon = np.minimum((u * n_lon).astype(int), n_lon - 1)
+    checker = np.where((i_lat + i_lon) % 2 == 0, 1.0, 0.55)[..., None] * _hues(n_lon)[i_lon]
+
+    # angular distance to the nearest grid line: latitude lines directly, longitude lines measured
+    # on the sphere (Δφ·sin θ), so the lines are equally thin everywhere
+    dlat = np.abs(theta - np.round(theta / (np.pi / n_lat)) * (np.pi / n_lat))
+    dlon = np.abs(phi - np.round(phi / (2 * np.pi / n_lon)) * (2 * np.pi / n_lon)) * np.sin(theta)
+    line = np.minimum(dlat, dlon) < np.radians(LINE_DEG)
+    radiance = base * np.where(line[..., None], 0.15, checker)
+
+    sun = np.sum(d * SUN_DIRECTION, axis=-1) >= np.cos(np.radians(SUN_RADIUS_DEG))
+    return np.where(sun[..., None], SUN_RADIANCE, radiance)
+
+
+def _local_max(a):
+    """Maximum over each texel's 3 × 3 neighbourhood (wrapping in u, edge rows repeated)."""
+    p = np.pad(np.pad(a, ((1, 1), (0, 0)), mode="edge"), ((0, 0), (1, 1)), mode="wrap")
+    h, w = a.shape
+    return np.max([p[i:i + h, j:j + w] for i in range(3) for j in range(3)], axis=0)
+
+
+def _where(mask, limit=5):
+    pos = [f"(row {r}, column {c})" for r, c in np.argwhere(mask)[:limit]]
+    more = int(mask.sum()) - len(pos)
+    return ", ".join(pos) + (f" and {more} more" if more > 0 else "")
+
+
+def load_latlong(path) -> np.ndarray:
+    """A lat-long (equirectangular, 2:1) environment image as float32 (H, W, 3) linear radiance,
+    top row first (row 0 is +y, see :func:`playground.envmap.latlong_coords`).
+
+    Read through :func:`playground.images.read` (OpenImageIO: EXR, HDR, PNG …); its
+    :class:`~playground.images.ImageError` for a missing or unreadable file is let through. Raises
+    :class:`EnvironmentMapError` for a wrong aspect ratio, a wrong channel count, NaN/Inf texels or
+    clearly negative radiance, each with how many texels and where.
+
+    Small negatives are set to 0: lossy EXR compression (DWAA/DWAB, B44) leaves them in real maps,
+    mostly in one channel of a dark, saturated texel. "Small" is down to −1e-3, or down to 2 % of
+    the brightest value in the texel's 3 × 3 neighbourhood, since a lossy codec's error grows with
+    the signal around it: Blender's DWAB-compressed ``interior.exr`` has values down to −0.0033,
+    at most 0.72 % of their neighbourhood peak, which a fixed −1e-3 would wrongly reject.
+    """
+    path = Path(path)
+    img = images.read(path)
+    h, w, c = img.shape
+    if c not in (1, 3, 4):
+        raise EnvironmentMapError(
+            f"{path}: an environment map needs RGB (or grey) channels, this file has {c}. Save it "
+            "as an RGB EXR or HDR.")
+    if w != 2 * h:
+        raise EnvironmentMapError(
+            f"{path}: a lat-long (equirectangular) map must be exactly twice as wide as high, this "
+            f"one is {w}×{h} ({w / h:.3g}:1). A 1:1 image is probably a sphere map, a paraboloid "
+            "half or a single cube face, a 4:3 or 3:4 one a cube cross; convert it to an "
+            "equirectangular panorama (e.g. 2048×1024), or crop a panorama that has a border.")
+    rgb = np.repeat(img, 3, axis=2) if c == 1 else img[..., :3].copy()
+    bad = ~np.isfinite(rgb).all(axis=-1)
+    if bad.any():
+        raise EnvironmentMapError(
+            f"{path}: {int(bad.sum())} texel(s) hold NaN or Inf, at {_where(bad)}; every lookup "
+            "or filter that touches them spreads NaN. Repair the file, e.g. "
+            "`oiiotool in.exr --fixnan box3 -o out.exr`, or re-export it from its source.")
+    tol = np.maximum(NEGATIVE_FLOOR, NEGATIVE_RELATIVE * _local_max(rgb.max(axis=-1)))
+    neg = (rgb < -tol[..., None]).any(axis=-1)
+    if neg.any():
+        raise EnvironmentMapError(
+            f"{path}: {int(neg.sum())} texel(s) have clearly negative radiance (lowest "
+            f"{float(rgb[neg].min()):.6g}), at {_where(neg)}. Radiance cannot be negative; the "
+            f"small negatives lossy EXR compression leaves (down to −{NEGATIVE_FLOOR:g}, or "
+            f"{NEGATIVE_RELATIVE:.0%} of the brightest neighbouring texel) are set to 0, these are "
+            "more. Clamp the file (`oiiotool in.exr --clamp:min=0 -o out.exr`) or re-export it "
+            "without the filter or colour conversion that made them.")
+    return np.maximum(rgb, 0.0)
+
+
+def sample_latlong(image, dirs) -> np.ndarray:
+    """Bilinear lookup of a lat-long image (H, W[, C]), top row first, in the directions ``dirs``
+    (..., 3) -> (..., C) float64. Wraps around in u (the seam at +z is seamless), clamps in v
+    (rows beyond the first and last texel centre repeat the edge row, as GL_CLAMP_TO_EDGE)."""
+    img = np.asarray(image, dtype=np.float64)
+    if img.ndim == 2:
+        img = img[:, :, None]
+    if img.ndim != 3:
+        raise ValueError(f"a lat-long image must be (H, W[, C]), got shape {np.shape(image)}")
+    h, w = img.shape[:2]
+    u, v = envmap.latlong_coords(dirs)
+    x = u * w - 0.5                              # texel centres at (j + ½)/W
+    y = np.clip(v * h - 0.5, 0.0, h - 1.0)
+    x0, y0 = np.floor(x), np.floor(y)
+    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
+    x0 = x0.astype(np.int64) % w
+    x1 = (x0 + 1) % w
+    y0 = y0.astype(np.int64)
+    y1 = np.minimum(y0 + 1, h - 1)
+    top = img[y0, x0] * (1 - fx) + img[y0, x1] * fx
+    bottom = img[y1, x0] * (1 - fx) + img[y1, x1] * fx
+    return top * (1 - fy) + bottom * fy
