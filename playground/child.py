@@ -151,7 +151,15 @@ def main(job_path: str) -> None:
             return None
         count[0] += 1
         fname = f"out{count[0]}.npy"
-        np.save(out / fname, arr, allow_pickle=False)
+        try:
+            np.save(out / fname, arr, allow_pickle=False)
+        except OSError as exc:
+            # over RLIMIT_FSIZE (a 10**8-entry array): the student's mistake, not a crash of ours
+            (out / fname).unlink(missing_ok=True)
+            record(event="error", key=key, message=f"{module}.py: {label} returned an array of "
+                   f"{arr.size} entries ({arr.nbytes / 2**20:.0f} MiB), too large to hand back "
+                   f"({exc}); return a smaller array.")
+            return None
         record(event="done", key=key, file=fname)
         return arr
 

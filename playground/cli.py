@@ -218,7 +218,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("submissions")
     s.add_argument("-o", "--output", required=True, help="results folder")
     s.add_argument("--lessons", nargs="+", help="only these lessons (default: all)")
-    s.add_argument("--jobs", type=int, default=1, help="submissions checked in parallel")
+    s.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                   help="students checked in parallel (default: one per core)")
     s.add_argument("--timeout", type=float, help="wall-clock seconds per student and lesson "
                    "(default: the lesson's time limit + 30)")
     s.set_defaults(fn=cmd_grade)

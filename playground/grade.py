@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -53,6 +54,23 @@ def failed_verdict(lesson, student: str, message: str, seconds: float = 0.0) -> 
     return {"student": student, "lesson": lesson.id, "passed": False,
             "score": 0.0, "max_score": sum(c["max_score"] for c in checks), "seconds": seconds,
             "messages": [message], "checks": checks, "student_output": ""}
+
+
+_uids: set = set()                # the sandbox uids of the grade children running now
+_uids_lock = threading.Lock()
+
+
+def _take_uid():
+    """A sandbox uid for one grade child (None unless root): none that another of ours uses,
+    and if possible none that any process runs as."""
+    if os.geteuid() != 0:
+        return None
+    with _uids_lock:
+        free = [sandbox.SANDBOX_UID_BASE + (os.getpid() + i) % 1000 for i in range(1000)]
+        free = [u for u in free if u not in _uids]
+        uid = next((u for u in free if not sandbox.uid_running(u)), free[0])
+        _uids.add(uid)
+        return uid
 
 
 def _submission_problems(folder: Path, lesson) -> str | None:
@@ -119,7 +137,9 @@ def _run_child(student, folder, todo, out_dir, timeout) -> dict:
     # they are removed with it even when the child is killed; the sandbox uid must be able to
     # pass through (not list) it to reach its own folder.
     os.chmod(work, 0o711)
-    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(work), "TMPDIR": str(work),
+    uid = _take_uid()
+    env = {**({"PLAYGROUND_SANDBOX_UID": str(uid)} if uid is not None else {}),
+           "PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(work), "TMPDIR": str(work),
            "PYTHONPATH": str(PACKAGE_PARENT), "PYTHONDONTWRITEBYTECODE": "1",
            "PLAYGROUND_LESSONS": str(lessons_mod.root()), "OPENBLAS_NUM_THREADS": "1",
            # llvmpipe's render threads only contend with the other jobs on small images
@@ -132,7 +152,7 @@ def _run_child(student, folder, todo, out_dir, timeout) -> dict:
          *[l.id for l in todo]],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=work,
         env=env, close_fds=True, start_new_session=True)
-    got, killed = {}, False
+    got = {}
     try:
         for line in _read_lines(proc, t0 + limit):
             try:
@@ -146,13 +166,13 @@ def _run_child(student, folder, todo, out_dir, timeout) -> dict:
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, 9)
-            killed = True
         proc.wait()
-        if killed or len(got) < len(todo):
-            # The student's code runs in its own session as the sandbox uid: killing the grade
-            # child's process group does not reach it (time.sleep(10**6) would outlive us), and
-            # the child died before its own clean-up could.
-            sandbox.kill_uid(sandbox.uid_for(proc.pid))
+        # The student's code runs in its own session as the sandbox uid: killing the grade
+        # child's process group does not reach it (time.sleep(10**6) would outlive us), and a
+        # killed child never ran its own clean-up. Only then may the uid serve another child.
+        sandbox.kill_uid(uid)
+        with _uids_lock:
+            _uids.discard(uid)
         shutil.rmtree(work, ignore_errors=True)
     timed_out = time.monotonic() - t0 >= limit
     for lesson in todo:
@@ -213,19 +233,21 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
                                                       f"{v['max_score']:g}" for v in vs))
         return vs
 
-    with ThreadPoolExecutor(max(1, jobs)) as pool:
-        verdicts = [_relative(v, staging) for vs in pool.map(one, students) for v in vs]
-    from .gradeoutput import write_all
-    write_all(staging, verdicts, chosen)
-    # the staged results replace earlier ones only once everything is written
-    for p in staging.iterdir():
-        dest = results / p.name
-        if dest.is_dir() and not dest.is_symlink():
-            shutil.rmtree(dest)
-        elif dest.exists() or dest.is_symlink():
-            dest.unlink()
-        p.rename(dest)
-    shutil.rmtree(staging, ignore_errors=True)
+    try:
+        with ThreadPoolExecutor(max(1, jobs)) as pool:
+            verdicts = [_relative(v, staging) for vs in pool.map(one, students) for v in vs]
+        from .gradeoutput import write_all
+        write_all(staging, verdicts, chosen)
+        # the staged results replace earlier ones only once everything is written
+        for p in staging.iterdir():
+            dest = results / p.name
+            if dest.is_dir() and not dest.is_symlink():
+                shutil.rmtree(dest)
+            elif dest.exists() or dest.is_symlink():
+                dest.unlink()
+            p.rename(dest)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)     # also when writing failed half-way
     return verdicts
 
 

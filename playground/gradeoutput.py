@@ -4,10 +4,32 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 VISIBILITIES = {"visible", "hidden", "after_due_date", "after_published"}
+# Text that comes from student code (exception messages) may hold anything: lone surrogates
+# cannot be encoded as UTF-8 (the whole run crashed writing the report), and control characters
+# such as an ANSI colour's ESC make an XML file unreadable.
+_SURROGATE = re.compile("[\ud800-\udfff]")
+_NOT_XML = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+def _clean(x):
+    """A verdict's strings as valid Unicode: each lone surrogate becomes U+FFFD."""
+    if isinstance(x, str):
+        return _SURROGATE.sub("\ufffd", x)
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    return x
+
+
+def _xml(text) -> str:
+    """Text XML 1.0 allows: other characters (ESC, NUL, surrogates) become U+FFFD."""
+    return _NOT_XML.sub("\ufffd", str(text))
 
 
 def _sid(v: dict) -> str:
@@ -18,12 +40,12 @@ def _sid(v: dict) -> str:
 def _shown(v: dict) -> dict:
     """The verdict as written to a file: a name that is valid UTF-8 (bad bytes as U+FFFD); the
     id tells such students apart."""
-    from .grade import display_name
-    return dict(v, student=display_name(v["student"]), id=_sid(v))
+    return dict(_clean(v), id=_sid(v))
 
 
 def gradescope(verdicts: list[dict], lessons: dict) -> dict:
     """One student's results in Gradescope's autograder format (results.json)."""
+    verdicts = [_clean(v) for v in verdicts]        # the autograder bundle calls this directly
     tests = []
     for v in verdicts:
         lesson = lessons[v["lesson"]]
@@ -52,11 +74,12 @@ def junit(verdicts: list[dict]) -> ET.ElementTree:
                               failures=str(sum(not c["passed"] for _, c in cases)),
                               time=f"{sum(v.get('seconds', 0.0) for v in mine):.3f}")
         for v, c in cases:
-            case = ET.SubElement(suite, "testcase", classname=f"{lesson_id}.{_sid(v)}",
-                                 name=c["name"])
+            case = ET.SubElement(suite, "testcase", classname=_xml(f"{lesson_id}.{_sid(v)}"),
+                                 name=_xml(c["name"]))
             if not c["passed"]:
-                fail = ET.SubElement(case, "failure", message=(c["messages"] or ["failed"])[0][:500])
-                fail.text = "\n".join(c["messages"])
+                fail = ET.SubElement(case, "failure",
+                                     message=_xml((c["messages"] or ["failed"])[0][:500]))
+                fail.text = _xml("\n".join(c["messages"]))
     return ET.ElementTree(suites)
 
 
@@ -82,4 +105,5 @@ def write_all(results: Path, verdicts: list[dict], lessons) -> None:
                         sum(v["max_score"] for v in mine.values())])
     junit(verdicts).write(results / "junit.xml", encoding="utf-8", xml_declaration=True)
     from .htmlreport import write_html
-    write_html(results, verdicts)
+    # the exact folder name (surrogate escapes and all) keeps the report's pages apart
+    write_html(results, [dict(_clean(v), student=v["student"]) for v in verdicts])

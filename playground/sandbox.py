@@ -153,7 +153,7 @@ def start(lesson, submission: Path, scenes, py_files, zygote: Zygote | None = No
         src = Path(submission) / name
         if src.is_file() and not src.is_symlink() and src.stat().st_size <= MAX_FILE_BYTES:
             shutil.copyfile(src, copy / name)
-    uid = uid_for(os.getpid())
+    uid = sandbox_uid()
     job = {"lesson_dir": str(lesson.path), "submission": str(copy),
            "files": [f for f in py_files if (copy / f).is_file()],
            "scenes": [s.to_dict() for s in scenes], "out": str(workdir), "uid": uid,
@@ -175,9 +175,20 @@ def start(lesson, submission: Path, scenes, py_files, zygote: Zygote | None = No
     return Handle(proc, workdir, lesson.time_limit, time.perf_counter(), uid)
 
 
-def uid_for(pid: int):
-    """The uid that student code started by process ``pid`` runs as (None unless root)."""
-    return SANDBOX_UID_BASE + pid % 1000 if os.geteuid() == 0 else None
+def sandbox_uid():
+    """The unused uid this process's student code runs as (None unless root). The grader names
+    one per grade child ($PLAYGROUND_SANDBOX_UID) so that students graded at the same time never
+    share one: with pid % 1000 two could, and then one student's code could kill the other's or
+    write into its work folder. A lone ``playground check`` derives one from its pid."""
+    if os.geteuid() != 0:
+        return None
+    named = os.environ.get("PLAYGROUND_SANDBOX_UID", "")
+    return int(named) if named.isdigit() else SANDBOX_UID_BASE + os.getpid() % 1000
+
+
+def uid_running(uid) -> bool:
+    """Whether any process runs as this uid."""
+    return any(p.isdigit() and _owner(p) == uid for p in os.listdir("/proc"))
 
 
 def _hidden_paths() -> list[str]:
@@ -254,19 +265,22 @@ def wait(h: Handle) -> StudentRun:
     run.seconds = time.perf_counter() - h.started
     try:
         run.log = (h.workdir / "log.txt").read_bytes()[-4000:].decode("utf-8", "replace")
-        records = [json.loads(line) for line in
-                   (h.workdir / "progress.jsonl").read_text().splitlines() if line.strip()]
-    except (OSError, ValueError):
-        records = []
+        lines = (h.workdir / "progress.jsonl").read_text(errors="replace").splitlines()
+    except OSError:
+        lines = []
+    records = _records(lines)
     pending = None
     for rec in records:
         if rec["event"] == "start":
             pending = rec
         elif rec["event"] == "done":
             try:
-                run.outputs[rec["key"]] = np.load(h.workdir / rec["file"], allow_pickle=False)
+                run.outputs[rec["key"]] = np.load(_output_file(h.workdir, rec["file"]),
+                                                  allow_pickle=False)
             except (OSError, ValueError) as exc:
-                run.errors[rec["key"]] = f"{rec['call']} returned something that is not a numeric " \
+                # a "done" record names no call (rec["call"] was a KeyError here): the start does
+                call = pending["call"] if pending else rec["key"]
+                run.errors[rec["key"]] = f"{call} returned something that is not a numeric " \
                                          f"array ({exc})."
             pending = None
         elif rec["event"] == "error":
@@ -295,6 +309,37 @@ def wait(h: Handle) -> StudentRun:
                          "os._exit(), and keep memory use below the limit.")
     shutil.rmtree(h.workdir, ignore_errors=True)
     return run
+
+
+_FIELDS = {"start": ("key", "call"), "done": ("key", "file"), "error": ("key", "message"),
+           "fatal": ("message",), "finished": ()}
+
+
+def _records(lines) -> list[dict]:
+    """The child's progress records. The file is writable by the student's code, so a line that
+    is not a well-formed record is skipped rather than trusted (one bad line used to discard
+    them all, and a record without "event" crashed the checker)."""
+    out = []
+    for line in lines:
+        try:
+            rec = json.loads(line)
+        except ValueError:
+            continue
+        if (isinstance(rec, dict) and isinstance(rec.get("event"), str) and rec["event"] in _FIELDS
+                and all(isinstance(rec.get(k), str) for k in _FIELDS[rec["event"]])):
+            out.append(rec)
+    return out
+
+
+def _output_file(workdir: Path, name: str) -> Path:
+    """A result file named in a record: a regular file directly in the work folder, or
+    ValueError. The checker reads it as root: a name such as /dev/watchdog, a FIFO (which would
+    block forever) or a symbolic link out of the folder must not be opened."""
+    import stat
+    path = workdir / name
+    if "/" in name or name in ("", ".", "..") or not stat.S_ISREG(os.lstat(path).st_mode):
+        raise ValueError(f"{name!r} is not a result file")
+    return path
 
 
 def run(lesson, submission: Path, scenes, py_files) -> StudentRun:
