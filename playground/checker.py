@@ -173,7 +173,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
         # Everything that does not depend on the student's Python overlaps with the child's work.
         refs = references.load(lesson)
         from . import render as render_mod
-        aux = {sc.name: render_mod.aux_buffer(sc) for sc in scenes}
+        gpu.context()
     finally:
         run = sandbox.wait(handle) if handle else sandbox.StudentRun()   # never leave it running
     missing_py = [f for f in lesson.student_files if f.endswith(".py") and f in missing]
@@ -185,7 +185,9 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
     mod = lesson.module()
     checks += mod.numeric_checks(ctx)
     for sc in scenes:
-        checks.append(_image_check(lesson, mod, sc, ctx, refs.get(sc.name), aux[sc.name], out_dir,
+        # the n·l / n·v buffer only serves the diagnosis of a failing image: made on demand
+        aux = (lambda sc=sc: render_mod.aux_buffer(sc))
+        checks.append(_image_check(lesson, mod, sc, ctx, refs.get(sc.name), aux, out_dir,
                                    with_flip, pictures))
     return Verdict(lesson.id, str(submission), checks, seconds=time.perf_counter() - t0,
                    renderer=gpu.info(), log=run.log)

@@ -57,7 +57,8 @@ def flip_error(a_display: np.ndarray, r_display: np.ndarray):
 
 def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
             with_flip: bool = True) -> ImageResult:
-    """Compare two (H, W, >=3) linear images; ``aux`` holds per-pixel (n·l, n·v, coverage)."""
+    """Compare two (H, W, >=3) linear images; ``aux`` holds per-pixel (n·l, n·v, coverage), or
+    is a function that makes it (called only if the image fails and needs a diagnosis)."""
     a = np.asarray(actual, dtype=np.float64)[..., :3]
     r = np.asarray(reference, dtype=np.float64)[..., :3]
     if a.shape != r.shape:
@@ -89,7 +90,7 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
         status = "warn"
     else:
         status = "pass"
-    hints = diagnose(a, r, err, tol, aux) if status == "fail" else []
+    hints = diagnose(a, r, err, tol, aux() if callable(aux) else aux) if status == "fail" else []
     res = ImageResult(status, figures, hints, err)
     if with_flip:
         attach_flip(res, a_f, r)

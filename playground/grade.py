@@ -1,10 +1,12 @@
-"""``playground grade``: a whole class, one isolated process per student and lesson.
+"""``playground grade``: a whole class, one isolated process per student.
 
-Each (student, lesson) is checked by ``python -m playground.gradechild`` — a fresh process with a
-fresh EGL context, a wall-clock limit, no inherited file descriptors and a private temporary
-folder — which runs the very same :func:`playground.checker.check` as ``playground check`` (the
-student's Python runs one level further down, in the sandbox). This process only reads the JSON
-verdict the grade child prints and the pictures it wrote, and writes every result file itself.
+Each student is checked by ``python -m playground.gradechild`` — a fresh process with a fresh
+EGL context (shared by that student's lessons), a wall-clock limit, no inherited file
+descriptors and a private temporary folder — which runs the very same
+:func:`playground.checker.check` as ``playground check``; the student's Python runs one level
+further down, in the sandbox, forked by a zygote. This process only reads the JSON verdict lines
+the grade child prints and the pictures it wrote, and writes every result file itself, into a
+staging folder that replaces the results only when everything is written.
 """
 from __future__ import annotations
 
@@ -114,7 +116,9 @@ def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
     """All lessons of one student in one grade child; a verdict per lesson, always."""
     verdicts, todo = {}, []
     for lesson in lessons:
-        problem = _submission_problems(folder / lesson.id, lesson)
+        problem = (f"the student folder {display_name(folder.name)} is a symbolic link, not a "
+                   "folder: nothing in it was graded." if folder.is_symlink() else
+                   _submission_problems(folder / lesson.id, lesson))
         if problem:
             verdicts[lesson.id] = failed_verdict(lesson, student, problem)
         else:
@@ -221,7 +225,7 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
     if results.resolve().is_relative_to(submissions.resolve()):
         raise GradeError(f"the results folder {results} must not be inside {submissions}")
     chosen = [lessons_mod.get(i) for i in lesson_ids] if lesson_ids else lessons_mod.all_lessons()
-    students = sorted(p.name for p in submissions.iterdir() if p.is_dir() and not p.is_symlink())
+    students = sorted(p.name for p in submissions.iterdir() if p.is_dir() or p.is_symlink())
     results.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix="playground-results-", dir=results.parent))
     tick = _progress(len(students))

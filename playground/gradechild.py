@@ -10,7 +10,12 @@ import sys
 from pathlib import Path
 
 
+GRADE_CHILD_MEMORY = 8 << 30   # address space: the GL driver, numpy and what students return
+
+
 def main(student_dir: str, out_dir: str, *lesson_ids: str) -> int:
+    import resource
+    resource.setrlimit(resource.RLIMIT_AS, (GRADE_CHILD_MEMORY, GRADE_CHILD_MEMORY))
     from . import checker, lessons, sandbox
     zygote = sandbox.Zygote()                 # before any GL: it forks the sandbox children
     for lesson_id in lesson_ids:

@@ -201,16 +201,16 @@ def _hidden_paths() -> list[str]:
     return [str(p) for p in found + ([tests] if tests.is_dir() else [])]
 
 
-def _kill(proc, uid=None):
+def _kill(proc, uid=None, keep=None):
     try:
         os.killpg(proc.pid, signal.SIGKILL)
     except (ProcessLookupError, PermissionError):
         pass
     proc.wait()
-    kill_uid(uid)
+    kill_uid(uid, keep)
 
 
-def kill_uid(uid) -> None:
+def kill_uid(uid, keep=None) -> None:
     """SIGKILL every process of a sandbox uid: what escaped the process group (setsid, a fork
     storm) still runs as that uid. Also used by the grader when it had to kill a grade child,
     whose own clean-up then never ran."""
@@ -226,6 +226,24 @@ def kill_uid(uid) -> None:
         if not pids:
             break
         time.sleep(0.05)
+    # and what it left in the shared temporary folders, which the next student on this uid
+    # could otherwise read
+    for tmp in ("/tmp", "/var/tmp", "/dev/shm"):
+        try:
+            entries = list(os.scandir(tmp))
+        except OSError:
+            continue
+        for e in entries:
+            try:
+                if e.stat(follow_symlinks=False).st_uid != uid or (
+                        keep is not None and os.path.realpath(e.path) == os.path.realpath(keep)):
+                    continue                   # the job's own folder is read, then removed
+                if e.is_dir(follow_symlinks=False):
+                    shutil.rmtree(e.path, ignore_errors=True)
+                else:
+                    os.unlink(e.path)
+            except OSError:
+                pass
 
 
 def _owner(pid: str):
@@ -261,7 +279,7 @@ def wait(h: Handle) -> StudentRun:
     import numpy as np
     run = StudentRun()
     timed_out = not _wait(h.proc, max(0.1, h.timeout - (time.perf_counter() - h.started)))
-    _kill(h.proc, h.uid)                # also ends anything the student's code left running
+    _kill(h.proc, h.uid, h.workdir)     # also ends anything the student's code left running
     run.seconds = time.perf_counter() - h.started
     try:
         run.log = (h.workdir / "log.txt").read_bytes()[-4000:].decode("utf-8", "replace")

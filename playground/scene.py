@@ -1,6 +1,7 @@
 """Scenes as TOML files (the format is documented in the README, section "Scene format")."""
 from __future__ import annotations
 
+import copy
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -61,10 +62,22 @@ def from_dict(data: dict, name: str, path: Path | None = None) -> Scene:
         raise SceneError(f"{where}: malformed scene ({exc})") from None
 
 
+_PARSED: dict = {}
+
+
+def _parse(path: Path) -> dict:
+    """TOML of a scene file, parsed once per process and file version: a check asks for each
+    lesson scene several times, and the grader checks many submissions."""
+    key = (path, path.stat().st_mtime_ns)
+    if key not in _PARSED:
+        _PARSED[key] = tomllib.loads(path.read_text(encoding="utf-8"))
+    return copy.deepcopy(_PARSED[key])       # callers may change their Scene freely
+
+
 def load(path) -> Scene:
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = _parse(path)
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

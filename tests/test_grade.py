@@ -510,3 +510,21 @@ def test_cli_grade_bad_usage(tmp_path):
     assert str(tmp_path / "missing") in r.stderr and "not a folder" in r.stderr
     assert not (tmp_path / "out").exists()
     assert pg("grade", tmp_path).returncode == 2                    # no -o
+
+
+@pytest.mark.skipif(not ROOT, reason="clean-up by uid is the root sandbox's")
+def test_symlinked_student_gets_a_row_and_temp_files_are_removed(tmp_path):
+    """A student folder that is a symbolic link is graded as nothing handed in (a row, zero);
+    files a student leaves in /tmp are removed with its uid's processes, so the next student
+    on that uid cannot read them."""
+    tag = f"/tmp/playground-leftover-{uuid.uuid4().hex}"
+    root = tmp_path / "class"
+    make_student(root, "litterer", at_import(f"open({tag!r}, 'w').write('secret')"))
+    (root / "linked").symlink_to(PHONG.solution_dir.parent, target_is_directory=True)
+    results = tmp_path / "results"
+    grade(root, results, ["phong-table"], jobs=1)
+    rows = {r["student"]: r for r in csv.DictReader(open(results / "gradebook.csv"))}
+    assert float(rows["linked"]["phong-table"]) == 0.0
+    v = json.loads((results / "students" / "linked" / "phong-table.json").read_text())
+    assert "symbolic link" in v["messages"][0]
+    assert not os.path.exists(tag)
