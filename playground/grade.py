@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import queue
 import select
 import shutil
 import subprocess
@@ -111,8 +112,16 @@ def _read_lines(proc, deadline: float):
         yield from lines
 
 
+def make_zygote(lessons) -> sandbox.Zygote:
+    """The process that forks grade children with everything imported and these lessons loaded
+    (a fresh GL context is still made by each child): most of a new interpreter's start-up is
+    paid once per grader instead of once per student."""
+    return sandbox.Zygote("playground.gradechild:run", preload="playground.gradechild:preload",
+                          preload_args=[[l.id for l in lessons]], fresh=True)
+
+
 def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
-                  timeout: float | None) -> list[dict]:
+                  timeout: float | None, zygote: sandbox.Zygote | None = None) -> list[dict]:
     """All lessons of one student in one grade child; a verdict per lesson, always."""
     verdicts, todo = {}, []
     for lesson in lessons:
@@ -124,7 +133,13 @@ def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
         else:
             todo.append(lesson)
     if todo:
-        verdicts.update(_run_child(student, folder, todo, out_dir, timeout))
+        own = zygote is None
+        zygote = zygote or make_zygote(todo)
+        try:
+            verdicts.update(_run_child(student, folder, todo, out_dir, timeout, zygote))
+        finally:
+            if own:
+                zygote.close()
     for v in verdicts.values():
         # the folder name exactly (a str with surrogate escapes if it is not UTF-8: the HTML
         # report and the result files make it safe), and the id that names its result files;
@@ -133,7 +148,7 @@ def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
     return [verdicts[l.id] for l in lessons]
 
 
-def _run_child(student, folder, todo, out_dir, timeout) -> dict:
+def _run_child(student, folder, todo, out_dir, timeout, zygote) -> dict:
     t0 = time.monotonic()
     limit = timeout or sum(l.time_limit + 30 for l in todo)
     work = Path(tempfile.mkdtemp(prefix="playground-grade-"))
@@ -151,26 +166,35 @@ def _run_child(student, folder, todo, out_dir, timeout) -> dict:
            **{k: v for k, v in os.environ.items() if k.startswith(("EGL", "__EGL", "MESA",
                                                                     "LIBGL", "GALLIUM", "LP_",
                                                                     "OPENBLAS_CORETYPE"))}}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "playground.gradechild", str(folder), str(work / "out"),
-         *[l.id for l in todo]],
-        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, cwd=work,
-        env=env, close_fds=True, start_new_session=True)
+    job = {"student_dir": str(folder), "out_dir": str(work / "out"),
+           "lessons": [l.id for l in todo], "env": env}
+    (work / "job.json").write_text(json.dumps(job))
+    # forked by the zygote (imports and lessons already loaded), in a session of its own; its
+    # stdout — one verdict line per lesson, flushed as each is made — goes to verdicts.jsonl
+    proc = zygote.spawn(work / "job.json", work, work / "verdicts.jsonl")
     got = {}
     try:
-        for line in _read_lines(proc, t0 + limit):
+        try:
+            proc.wait(timeout=max(0.0, t0 + limit - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, 9)
+            proc.wait()
+        for line in (work / "verdicts.jsonl").read_bytes().splitlines():
             try:
                 v = json.loads(line.decode("utf-8"))
             except (ValueError, UnicodeDecodeError):
-                continue
+                continue                       # a traceback's lines, if the child crashed
             lesson = next((l for l in todo if isinstance(v, dict) and v.get("lesson") == l.id), None)
             if lesson is not None and lesson.id not in got:
                 _keep_pictures(v, work / "out", out_dir / lesson.id)
                 got[lesson.id] = v
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, 9)
-        proc.wait()
+        if proc.returncode is None:
+            try:
+                os.killpg(proc.pid, 9)
+            except ProcessLookupError:
+                pass
+            proc.wait()
         # The student's code runs in its own session as the sandbox uid: killing the grade
         # child's process group does not reach it (time.sleep(10**6) would outlive us), and a
         # killed child never ran its own clean-up. Only then may the uid serve another child.
@@ -230,9 +254,19 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
     staging = Path(tempfile.mkdtemp(prefix="playground-results-", dir=results.parent))
     tick = _progress(len(students))
 
+    # one zygote per worker, made here in the main thread before any worker exists (a fork
+    # while other threads run could inherit a held lock)
+    zygotes = queue.Queue()
+    for _ in range(max(1, jobs)):
+        zygotes.put(make_zygote(chosen))
+
     def one(student):
-        vs = grade_student(student, submissions / student, chosen,
-                           staging / "students" / safe_id(student), timeout)
+        zygote = zygotes.get()
+        try:
+            vs = grade_student(student, submissions / student, chosen,
+                               staging / "students" / safe_id(student), timeout, zygote)
+        finally:
+            zygotes.put(zygote)
         tick(f"{display_name(student)}: " + ", ".join(f"{v['lesson']} {v['score']:g}/"
                                                       f"{v['max_score']:g}" for v in vs))
         return vs
@@ -252,6 +286,8 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
             p.rename(dest)
     finally:
         shutil.rmtree(staging, ignore_errors=True)     # also when writing failed half-way
+        while not zygotes.empty():
+            zygotes.get().close()
     return verdicts
 
 

@@ -30,5 +30,32 @@ def main(student_dir: str, out_dir: str, *lesson_ids: str) -> int:
     return 0
 
 
+def preload(lesson_ids) -> None:
+    """In the grader's zygote: everything a grade child needs before it creates its GL context
+    (no context, no driver threads here), so each forked child starts in milliseconds."""
+    import flip_evaluator  # noqa: F401
+    import moderngl  # noqa: F401
+    import OpenImageIO  # noqa: F401
+    from . import checker, compare, lessons, render, report  # noqa: F401
+    for lesson_id in lesson_ids:
+        lesson = lessons.get(lesson_id)
+        lesson.module()
+        for name in lesson.scenes:
+            lesson.scene(name)
+        # not references.load(): reading images starts OpenImageIO's thread pool, and a
+        # forked child inherits a pool whose threads it does not have
+
+
+def run(job_path: str) -> None:
+    """A grade child forked by the grader's zygote: the job says what to grade; verdict lines
+    go to this process's stdout, which the zygote pointed at a file of the grader's."""
+    import os
+    import tempfile
+    job = json.loads(Path(job_path).read_text())
+    os.environ.update(job["env"])
+    tempfile.tempdir = None                    # TMPDIR changed: let tempfile look again
+    main(job["student_dir"], job["out_dir"], *job["lessons"])
+
+
 if __name__ == "__main__":
     sys.exit(main(*sys.argv[1:]))

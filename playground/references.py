@@ -17,9 +17,17 @@ def path(lesson, scene_name: str):
     return lesson.reference_dir / f"{scene_name}.exr"
 
 
+_LOADED: dict = {}
+
+
 def load(lesson) -> dict:
-    """Scene name -> reference image (float32, (H, W, C)); scenes without a file are absent."""
-    return {n: images.read(path(lesson, n)) for n in lesson.scenes if path(lesson, n).is_file()}
+    """Scene name -> reference image (float32, (H, W, C)); scenes without a file are absent.
+    Read once per process and file version (the grader's forked children inherit them)."""
+    files = [(n, path(lesson, n)) for n in lesson.scenes if path(lesson, n).is_file()]
+    key = tuple((str(p), p.stat().st_mtime_ns) for _, p in files)
+    if key not in _LOADED:
+        _LOADED[key] = {n: images.read(p) for n, p in files}
+    return dict(_LOADED[key])
 
 
 def meta(lesson) -> dict:

@@ -57,16 +57,32 @@ class Zygote:
     checking many lessons in one process pays most for. Create it before the GL context exists:
     forking a process that has driver threads is unsafe. Jobs run one at a time."""
 
-    def __init__(self):
-        from . import child, scene  # noqa: F401 - imported here so that forks inherit them
-        import numpy  # noqa: F401
+    def __init__(self, target: str = "playground.child:main", preload: str | None = None,
+                 preload_args=(), fresh: bool = False):
+        """``target`` ("module:function") runs in each forked child with the job's path;
+        ``preload`` ("module:function", called with ``preload_args``) runs once in the zygote,
+        so that every child inherits what it loaded. ``fresh`` starts the zygote as a new
+        interpreter instead of a fork of this process: needed where this process may already
+        have a GL context or other threads (the grader inside a test run, say)."""
         req_r, self.req = os.pipe()
         self.rep, rep_w = os.pipe()
-        self.pid = os.fork()
-        if self.pid == 0:                          # the zygote
-            os.close(self.req)
-            os.close(self.rep)
-            _serve(req_r, rep_w)
+        self.proc = None
+        if fresh:
+            env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONPATH=os.pathsep.join(
+                [str(PACKAGE_PARENT)] + [p for p in os.environ.get("PYTHONPATH", "").split(
+                    os.pathsep) if p]))
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "playground.sandbox", str(req_r), str(rep_w), target,
+                 preload or "", json.dumps(list(preload_args))],
+                pass_fds=(req_r, rep_w), stdin=subprocess.DEVNULL, env=env,
+                start_new_session=True)
+            self.pid = self.proc.pid
+        else:
+            from . import child, scene  # noqa: F401 - imported here so that forks inherit them
+            import numpy  # noqa: F401
+            self.pid = os.fork()
+            if self.pid == 0:                          # the zygote
+                _zygote_main(req_r, rep_w, target, preload, preload_args)
         os.close(req_r)
         os.close(rep_w)
         self.replies = os.fdopen(self.rep, "rb", buffering=0)
@@ -87,11 +103,29 @@ class Zygote:
     def close(self):
         os.close(self.req)
         self.replies.close()
-        os.waitpid(self.pid, 0)
+        if self.proc is not None:
+            self.proc.wait()
+        else:
+            os.waitpid(self.pid, 0)
 
 
-def _serve(req_r: int, rep_w: int):
+def _zygote_main(req_r, rep_w, target, preload, preload_args):
+    # keep only our two pipe ends: a sibling zygote's request pipe held open here would keep
+    # that zygote from ever seeing its end (fork ignores close-on-exec)
+    lo, hi = min(req_r, rep_w), max(req_r, rep_w)
+    os.closerange(3, lo)
+    os.closerange(lo + 1, hi)
+    os.closerange(hi + 1, 1 << 16)
+    if preload:
+        import importlib
+        module, function = preload.split(":")
+        getattr(importlib.import_module(module), function)(*preload_args)
+    _serve(req_r, rep_w, target)
+
+
+def _serve(req_r: int, rep_w: int, target: str):
     """The zygote's loop: fork a child per request, report its pid, then its exit status."""
+    import importlib
     import traceback
     requests = os.fdopen(req_r, "rb")
     for line in requests:
@@ -109,10 +143,12 @@ def _serve(req_r: int, rep_w: int):
                 os.closerange(3, 1 << 16)
                 os.chdir(workdir)
                 os.environ["HOME"] = workdir
-                sys.stdout = os.fdopen(1, "w", buffering=1)
-                sys.stderr = os.fdopen(2, "w", buffering=1)
-                from . import child
-                child.main(job)
+                # closefd=False: the objects these replace may wrap fd 1 and 2 too (a zygote's
+                # child forking again); collecting them must not close the new log
+                sys.stdout = os.fdopen(1, "w", buffering=1, closefd=False)
+                sys.stderr = os.fdopen(2, "w", buffering=1, closefd=False)
+                module, function = target.split(":")
+                getattr(importlib.import_module(module), function)(job)
                 code = 0
             except SystemExit as exc:
                 code = exc.code if isinstance(exc.code, int) else 1
@@ -362,3 +398,8 @@ def _output_file(workdir: Path, name: str) -> Path:
 
 def run(lesson, submission: Path, scenes, py_files) -> StudentRun:
     return wait(start(lesson, submission, scenes, py_files))
+
+
+if __name__ == "__main__":     # a fresh zygote: Zygote(fresh=True)
+    _zygote_main(int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4] or None,
+                 json.loads(sys.argv[5]))
