@@ -65,3 +65,23 @@ def test_run_autograder_grades_a_wrong_submission(bundle, tmp_path):
     table = next(t for t in res["tests"] if t["name"] == "phong-table: table")
     assert table["status"] == "failed" and table["score"] == 0 and "exponent" in table["output"]
     assert 0 < res["score"] < 12
+
+
+def test_visibility_and_numbers_come_from_lesson_metadata():
+    """[visibility] in lesson.toml sets each Gradescope test's visibility, by check name or
+    kind ("image" for all image checks); unknown values fall back to visible."""
+    from types import SimpleNamespace
+
+    from playground.gradeoutput import gradescope
+    lesson = SimpleNamespace(id="x", order=3, meta={"visibility": {
+        "table": "hidden", "image": "after_due_date", "shader": "nonsense"}})
+    checks = [{"name": n, "passed": p, "score": s, "max_score": 1.0, "messages": [], "status": st}
+              for n, p, s, st in (("table", True, 1.0, "pass"), ("shader", False, 0.0, "fail"),
+                                  ("image: a", True, 1.0, "pass"))]
+    res = gradescope([{"lesson": "x", "score": 2.0, "max_score": 3.0, "seconds": 0.5,
+                       "checks": checks}], {"x": lesson})
+    vis = {t["name"]: t["visibility"] for t in res["tests"]}
+    assert vis == {"x: table": "hidden", "x: shader": "visible", "x: image: a": "after_due_date"}
+    assert [t["number"] for t in res["tests"]] == ["3.1", "3.2", "3.3"]
+    assert res["score"] == 2.0 and [t["status"] for t in res["tests"]] == ["passed", "failed",
+                                                                           "passed"]
