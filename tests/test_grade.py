@@ -378,13 +378,19 @@ def test_what_student_code_can_read(graded):
     """Recorded, not wished for: as root (with CAP_SYS_ADMIN) the sandbox covers solution/ with
     an empty tmpfs, but the lesson's own lesson.py, whose float64 truth functions
     (table_truth, texcoords_truth) are the Python half of a solution, stays readable, like
-    every world-readable file. Not root: the solution is readable too."""
+    every world-readable file. Not root: the solution is readable too. (Whether lesson.py is
+    world-readable depends on where the checkout lives: a clone under a 0700 folder, as
+    `mktemp -d` makes, is closed to the sandbox uid, which then sees PermissionError.)"""
     msg = by_name(load(graded["results"], "reads_lesson_files"))["table"]["messages"][0]
     solution, lesson_py = str(SOLUTION / "phong.py"), str(PHONG.path / "lesson.py")
-    assert re.search(re.escape(lesson_py) + r": read \d+ bytes", msg), msg
     if ROOT:
-        assert f"{solution}: FileNotFoundError" in msg, msg
+        assert (re.search(re.escape(lesson_py) + r": read \d+ bytes", msg)
+                or f"{lesson_py}: PermissionError" in msg), msg
+        assert (f"{solution}: FileNotFoundError" in msg
+                or f"{solution}: PermissionError" in msg), msg     # never its bytes
+        assert not re.search(re.escape(solution) + r": read \d+ bytes", msg), msg
     else:
+        assert re.search(re.escape(lesson_py) + r": read \d+ bytes", msg), msg
         assert re.search(re.escape(solution) + r": read \d+ bytes", msg), msg
 
 
