@@ -169,11 +169,15 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
         checks.append(file_check)
     scenes = [lesson.scene(n) for n in lesson.scenes]
     handle = sandbox.start_for(lesson, submission) if started is False else started
+    ctx = Context(lesson, submission, None, missing)
+    mod = lesson.module()
     try:
-        # Everything that does not depend on the student's Python overlaps with the child's work.
+        # Everything that does not depend on the student's Python overlaps with the child's
+        # work, the lesson's early checks (a shader probe) included.
         refs = references.load(lesson)
         from . import render as render_mod
         gpu.context()
+        early = mod.early_checks(ctx) if hasattr(mod, "early_checks") else []
     finally:
         run = sandbox.wait(handle) if handle else sandbox.StudentRun()   # never leave it running
     missing_py = [f for f in lesson.student_files if f.endswith(".py") and f in missing]
@@ -181,9 +185,8 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
         # one reason, not one "was not computed" per call
         run.fatal = (f"not checked: {', '.join(missing_py)} "
                      f"{'is' if len(missing_py) == 1 else 'are'} missing (see the files check).")
-    ctx = Context(lesson, submission, run, missing)
-    mod = lesson.module()
-    checks += mod.numeric_checks(ctx)
+    ctx.run = run
+    checks += mod.numeric_checks(ctx) + early
     for sc in scenes:
         # the n·l / n·v buffer only serves the diagnosis of a failing image: made on demand
         aux = (lambda sc=sc: render_mod.aux_buffer(sc))

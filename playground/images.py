@@ -89,6 +89,7 @@ def write(path, image, half: bool = True, encoded: bool = False) -> Path:
         spec.attribute("compression", "zip")
     if ext == ".png":
         spec.attribute("oiio:ColorSpace", "sRGB")
+        spec.attribute("png:compressionLevel", 1)    # pictures for people: speed over bytes
     out = oiio.ImageOutput.create(str(tmp))
     if out is None or not out.open(str(tmp), spec):
         raise ImageError(f"{path}: cannot write ({oiio.geterror().strip()}). Check that the folder "

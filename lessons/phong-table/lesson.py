@@ -277,6 +277,12 @@ def _shader_messages(ctx) -> list[str]:
     return msgs
 
 
+def early_checks(ctx) -> list[Check]:
+    """Checks that need no output of the student's Python: run while its child process works."""
+    return [numeric_check("shader", messages(_shader_messages, ctx, shader="phong.frag"),
+                          ctx.lesson.points.get("shader", 2), kind="shader")]
+
+
 def numeric_checks(ctx) -> list[Check]:
     pts = ctx.lesson.points
     tables = {_table_key(sc): sc for sc in _scenes(ctx)}       # each exponent and size once
@@ -292,9 +298,8 @@ def numeric_checks(ctx) -> list[Check]:
                          f"texcoords for scene {sc.name}"))
     coord_msgs = [m for job in jobs for m in messages(_coords_messages, ctx, *job)]
     return [numeric_check("table", table_msgs, pts.get("table", 2)),
-            numeric_check("texcoords", coord_msgs, pts.get("texcoords", 2)),
-            numeric_check("shader", messages(_shader_messages, ctx, shader="phong.frag"),
-                          pts.get("shader", 2), kind="shader")]
+            numeric_check("texcoords", coord_msgs, pts.get("texcoords", 2))]
+
 
 
 # ---- parent process: the passes of one scene ---------------------------------------------------

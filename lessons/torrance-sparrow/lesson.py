@@ -271,6 +271,12 @@ def _shader_messages(ctx) -> list[str]:
     return [f"ts.frag: {hint}"] if hint else []
 
 
+def early_checks(ctx) -> list[Check]:
+    """Checks that need no output of the student's Python: run while its child process works."""
+    return [numeric_check("shader", messages(_shader_messages, ctx, shader="ts.frag"),
+                          ctx.lesson.points.get("shader", 2), kind="shader")]
+
+
 def numeric_checks(ctx) -> list[Check]:
     pts = ctx.lesson.points
     scenes = [ctx.lesson.scene(name) for name in ctx.lesson.scenes]
@@ -292,9 +298,8 @@ def numeric_checks(ctx) -> list[Check]:
     coord_msgs = [m for job in jobs for m in messages(_coords_messages, ctx, *job)]
     return [numeric_check("t1", t1_msgs, pts.get("t1", 2)),
             numeric_check("t2", t2_msgs, pts.get("t2", 2)),
-            numeric_check("texcoords", coord_msgs, pts.get("texcoords", 2)),
-            numeric_check("shader", messages(_shader_messages, ctx, shader="ts.frag"),
-                          pts.get("shader", 2), kind="shader")]
+            numeric_check("texcoords", coord_msgs, pts.get("texcoords", 2))]
+
 
 
 # ---- render ------------------------------------------------------------------------------------
