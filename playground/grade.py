@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import queue
-import select
 import shutil
 import subprocess
 import sys
@@ -89,27 +88,6 @@ def _submission_problems(folder: Path, lesson) -> str | None:
             return (f"{name} is {p.stat().st_size} bytes, over the {MAX_FILE_BYTES} byte limit "
                     "for a submitted file.")
     return None
-
-
-def _read_lines(proc, deadline: float):
-    """The child's stdout, line by line, until it exits or the deadline passes."""
-    buf = b""
-    fd = proc.stdout.fileno()
-    while True:
-        left = deadline - time.monotonic()
-        if left <= 0:
-            return
-        ready, _, _ = select.select([fd], [], [], left)
-        if not ready:
-            return
-        chunk = os.read(fd, 1 << 16)
-        if not chunk:
-            if buf.strip():
-                yield buf
-            return
-        buf += chunk
-        *lines, buf = buf.split(b"\n")
-        yield from lines
 
 
 def make_zygote(lessons) -> sandbox.Zygote:

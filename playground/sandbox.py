@@ -51,9 +51,16 @@ MAX_FILE_BYTES = 4 << 20          # a student file larger than this is not copie
 SANDBOX_UID_BASE = 61000          # when run as root, student code runs as an unused uid of its own
 
 
+def child_env(**extra) -> dict:
+    """This process's environment for a new interpreter that must import this package."""
+    path = [str(PACKAGE_PARENT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)
+                                    if p]
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(path), **extra)
+
+
 class Zygote:
-    """A forked helper with numpy and the checker already imported that forks one sandbox child
-    per job: about 10 ms instead of a new interpreter's 0.25 s of CPU, which is what a grader
+    """A helper process with numpy and the checker already imported that forks one child per
+    job: about 10 ms instead of a new interpreter's 0.25 s of CPU, which is what a grader
     checking many lessons in one process pays most for. Create it before the GL context exists:
     forking a process that has driver threads is unsafe. Jobs run one at a time."""
 
@@ -68,9 +75,7 @@ class Zygote:
         self.rep, rep_w = os.pipe()
         self.proc = None
         if fresh:
-            env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONPATH=os.pathsep.join(
-                [str(PACKAGE_PARENT)] + [p for p in os.environ.get("PYTHONPATH", "").split(
-                    os.pathsep) if p]))
+            env = child_env(OPENBLAS_NUM_THREADS="1")
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "playground.sandbox", str(req_r), str(rep_w), target,
                  preload or "", json.dumps(list(preload_args))],
@@ -196,13 +201,11 @@ def start(lesson, submission: Path, scenes, py_files, zygote: Zygote | None = No
            "hide": _hidden_paths() if uid is not None else [],
            "memory_limit_mb": lesson.memory_limit_mb, "cpu_limit_s": lesson.time_limit + 1}
     (workdir / "job.json").write_text(json.dumps(job))
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(PACKAGE_PARENT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
-        OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1",
-        HOME=str(workdir), MPLBACKEND="Agg")
     if zygote is not None:
         proc = zygote.spawn(workdir / "job.json", workdir, workdir / "log.txt")
         return Handle(proc, workdir, lesson.time_limit, time.perf_counter(), uid)
+    env = child_env(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1",
+                    HOME=str(workdir), MPLBACKEND="Agg")
     log = open(workdir / "log.txt", "wb")
     proc = subprocess.Popen([sys.executable, "-m", "playground.child", str(workdir / "job.json")],
                             stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
