@@ -185,6 +185,8 @@ def _call_error(exc: TypeError, fn, submission: Path, module: str, label: str) -
 
 
 def _short(a) -> str:
+    if callable(a):
+        return getattr(a, "__name__", "env")           # e.g. default_environment, not its address
     shape = getattr(a, "shape", None)
     if shape is not None and len(shape) > 0:
         return f"<array {'×'.join(map(str, shape))}>"

@@ -39,6 +39,14 @@ def neighbourhood_error(actual: np.ndarray, reference: np.ndarray, k: int) -> np
     return np.maximum(np.maximum(lo - actual, actual - hi), 0.0).max(axis=2)
 
 
+def local_max(x: np.ndarray, k: int) -> np.ndarray:
+    """The maximum of a 2D array over the (2k+1)² window around each pixel."""
+    h, w = x.shape
+    pad = np.pad(x, k, mode="edge")
+    return np.max([pad[dy:dy + h, dx:dx + w] for dy in range(2 * k + 1)
+                   for dx in range(2 * k + 1)], axis=0)
+
+
 def display(img: np.ndarray) -> np.ndarray:
     """What the student sees: sRGB-encoded, clamped, as float32 in [0, 1]."""
     from .images import encode_srgb
@@ -68,7 +76,12 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
     bad = ~np.isfinite(a).all(axis=2)
     a_f = np.where(bad[..., None], 0.0, a)
     direct = np.abs(a_f - r).max(axis=2)
-    err = neighbourhood_error(a_f, r, int(tol.get("neighbourhood", 1)))
+    k = int(tol.get("neighbourhood", 1))
+    err = neighbourhood_error(a_f, r, k)
+    if tol.get("relative", False):
+        # HDR images (a sun of 500 beside a sky of 1): errors relative to the brightest reference
+        # value nearby, absolute where the reference is below 1
+        err = err / np.maximum(local_max(r.max(axis=2), k), 1.0)
     err[bad] = np.inf
     iy, ix = np.unravel_index(int(np.argmax(np.where(bad, np.inf, direct))), direct.shape)
     over_fail = float((err > tol["fail"]).mean() * 100)
@@ -119,8 +132,8 @@ def diagnose(a, r, err, tol, aux=None) -> list[str]:
                      "division by zero, normalize() of a zero vector, or pow() of a negative base.")
         a = np.where(bad[..., None], 0.0, a)
     if r.max() > 0.01 and np.abs(a).max() < 1e-4:
-        hints.append("your image is black: nothing was shaded (is the output written, is the light "
-                     "or the table empty?)")
+        hints.append("your image is black: nothing was shaded (is the output written? is the "
+                     "light, the table or the map empty?)")
         return hints
     if (a < -1e-4).any():
         hints.append(f"{int((a < -1e-4).any(axis=2).sum())} pixels are negative: a cosine was used "

@@ -5,7 +5,9 @@ seen); radiance is linear RGB, float64 from the functions here.
 
 The default environment is built to make mistakes visible, not to look real: an 8 × 16 checker in
 latitude × longitude, each longitude column its own hue, with thin dark grid lines every 22.5°
-(a wrong orientation, a mirrored map, distortion and seams all show), over a sky that brightens
+(latitude lines from the pole, longitude lines at ±11.25° from −z and every 22.5° on, so that none
+lies on a map's seam), so that a wrong orientation, a mirrored map, distortion and seams all show,
+over a sky that brightens
 towards +y, a darker ground below the horizon and one small, very bright sun.
 """
 from __future__ import annotations
@@ -55,8 +57,11 @@ def default_environment(dirs) -> np.ndarray:
     base = np.where((y >= 0.0)[..., None], sky, ground)
 
     u, v = envmap.latlong_coords(d)
-    theta, phi = np.pi * v, 2 * np.pi * u
     n_lat, n_lon = CELLS
+    # longitude cells are offset by half a cell, so that no grid line lies on a map's own seam:
+    # the paraboloid rim (r_z = 0 is longitude ±90°), the cube's side edges (±45°, ±135°), −z
+    u = (u + 0.5 / n_lon) % 1.0
+    theta, phi = np.pi * v, 2 * np.pi * u
     i_lat = np.minimum((v * n_lat).astype(int), n_lat - 1)
     i_lon = np.minimum((u * n_lon).astype(int), n_lon - 1)
     checker = np.where((i_lat + i_lon) % 2 == 0, 1.0, 0.55)[..., None] * _hues(n_lon)[i_lon]

@@ -87,13 +87,26 @@ def load(path) -> Mesh:
 BUILDERS = {"sphere": sphere, "torus": torus, "quad": quad}
 
 
+def instances(mesh: Mesh, offsets) -> Mesh:
+    """One mesh made of copies of ``mesh`` moved by each offset (K, 3): several objects in one
+    draw call, as a scene's ``[mesh] instances = [[x, y, z], ...]`` asks."""
+    off = np.asarray(offsets, dtype=np.float64).reshape(-1, 3)
+    n = len(mesh.positions)
+    faces = np.concatenate([mesh.faces + np.uint32(k * n) for k in range(len(off))])
+    return Mesh(np.concatenate([mesh.positions + o for o in off]), np.tile(mesh.normals, (len(off), 1)),
+                np.tile(mesh.uvs, (len(off), 1)), faces.astype(np.uint32))
+
+
 def build(spec: dict, base_dir: Path | None = None) -> Mesh:
-    """A mesh from a scene's ``[mesh]`` table."""
+    """A mesh from a scene's ``[mesh]`` table; ``instances`` (optional) places copies of it."""
     spec = dict(spec)
     kind = spec.pop("kind", None)
+    offsets = spec.pop("instances", None)
     if kind == "file":
         path = Path(spec["path"])
-        return load(path if path.is_absolute() or base_dir is None else base_dir / path)
-    if kind not in BUILDERS:
+        mesh = load(path if path.is_absolute() or base_dir is None else base_dir / path)
+    elif kind not in BUILDERS:
         raise ValueError(f"[mesh] kind must be one of {sorted(BUILDERS) + ['file']}, got {kind!r}")
-    return BUILDERS[kind](**spec)
+    else:
+        mesh = BUILDERS[kind](**spec)
+    return mesh if offsets is None else instances(mesh, offsets)

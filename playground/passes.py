@@ -57,7 +57,14 @@ DOUBLE = Blend("dst_color", "one")         # glBlendFunc(GL_DST_COLOR, GL_ONE): 
 @dataclass(frozen=True)
 class Sampler:
     filter: str = "linear"                 # "linear" (bilinear) or "nearest"
-    wrap: str = "clamp"                    # "clamp" (GL_CLAMP_TO_EDGE) or "repeat"
+    wrap: str = "clamp"                    # "clamp" (GL_CLAMP_TO_EDGE), "repeat", or "border":
+    #                                        GL_CLAMP_TO_BORDER with a transparent black border
+    # cube maps only: filter across face edges (GL_TEXTURE_CUBE_MAP_SEAMLESS). GL makes this one
+    # switch for the whole context, so the cube maps of one pass must agree on it.
+    seamless: bool = True
+
+
+_SEAMLESS = 0x884F                         # GL_TEXTURE_CUBE_MAP_SEAMLESS; moderngl turns it on
 
 
 @dataclass(frozen=True)
@@ -140,6 +147,32 @@ class Texture:
         self.nbytes = data.nbytes
         self.gl = gpu.context().texture((a.shape[1], a.shape[0]), a.shape[2], data.tobytes(),
                                         dtype=_DTYPES[precision])
+
+    def release(self):
+        self.gl.release()
+
+
+class CubeTexture:
+    """A cube map from six faces (6, res, res[, C]) in :mod:`playground.envmap`'s cube layout
+    (faces +X, −X, +Y, −Y, +Z, −Z; row i of a face is t = (i + ½)/res, uploaded as it is).
+    ``precision`` as for :class:`Texture`."""
+
+    def __init__(self, faces, precision: str = "float32"):
+        from .envmap import cube_faces_to_gl
+        a = np.asarray(faces, dtype=np.float64)
+        if a.ndim == 3:
+            a = a[..., None]
+        if precision not in _DTYPES:
+            raise ValueError(f"precision must be one of {sorted(_DTYPES)}, got {precision!r}")
+        if precision == "uint8":
+            data = np.round(np.clip(a, 0.0, 1.0) * 255.0).astype(np.uint8).tobytes()
+        else:
+            data = cube_faces_to_gl(a)
+            if precision == "float16":
+                data = np.frombuffer(data, np.float32).astype(np.float16).tobytes()
+        self.shape, self.precision, self.nbytes = a.shape, precision, len(data)
+        self.gl = gpu.context().texture_cube((a.shape[2], a.shape[1]), a.shape[3], data,
+                                             dtype=_DTYPES[precision])
 
     def release(self):
         self.gl.release()
@@ -233,7 +266,9 @@ def _sampler(desc: Sampler):
         import moderngl
         filt = moderngl.LINEAR if desc.filter == "linear" else moderngl.NEAREST
         rep = desc.wrap == "repeat"
-        s = gpu.context().sampler(repeat_x=rep, repeat_y=rep, filter=(filt, filt))
+        s = gpu.context().sampler(repeat_x=rep, repeat_y=rep, repeat_z=rep, filter=(filt, filt))
+        if desc.wrap == "border":
+            s.border_color = (0.0, 0.0, 0.0, 0.0)     # moderngl: also selects CLAMP_TO_BORDER
         _SAMPLERS[desc] = s
     return s
 
@@ -257,8 +292,15 @@ def run(p: Pass) -> None:
     prog = program(p.pipeline)
     flags = (moderngl.DEPTH_TEST if p.depth_test else 0) | (moderngl.BLEND if p.blend else 0)
     units = []
+    cube_seamless = {desc.seamless for b in p.textures.values() if isinstance(b, tuple)
+                     and isinstance(b[0], CubeTexture) for desc in [b[1]]}
+    if len(cube_seamless) > 1:
+        raise ValueError("the cube maps of one pass must agree on Sampler.seamless: GL has one "
+                         "GL_TEXTURE_CUBE_MAP_SEAMLESS switch per context")
     try:
         ctx.enable_only(flags or moderngl.NOTHING)
+        if cube_seamless == {False}:
+            ctx.disable_direct(_SEAMLESS)
         ctx.depth_func = p.depth_func
         if p.blend:
             ctx.blend_func = (_FACTORS[p.blend.src], _FACTORS[p.blend.dst])
@@ -281,6 +323,7 @@ def run(p: Pass) -> None:
         for unit in units:
             _sampler(Sampler()).clear(location=unit)
         ctx.enable_only(moderngl.NOTHING)
+        ctx.enable_direct(_SEAMLESS)
         ctx.blend_func = (moderngl.ONE, moderngl.ZERO)
         ctx.blend_equation = moderngl.FUNC_ADD
         ctx.depth_func = "<"

@@ -26,7 +26,8 @@ class SceneSetup:
         """The uniforms every pipeline of the playground understands."""
         light = self.lights[0] if self.lights else cam.DirectionalLight(np.array([0, 0, 1.0]),
                                                                         np.zeros(3))
-        return {"u_view_projection": self.camera.view_projection, "u_eye": self.camera.eye,
+        return {"u_view_projection": self.camera.view_projection, "u_view": self.camera.view,
+                "u_eye": self.camera.eye,
                 "u_forward": self.camera.forward, "u_orthographic": int(self.camera.orthographic),
                 "u_light_dir": light.direction, "u_light_color": light.color}
 

@@ -29,9 +29,10 @@ class Scene:
     material: dict = field(default_factory=dict)
     table: dict = field(default_factory=dict)
     render: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)    # a lesson's own tables, e.g. [map]
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "technique": self.technique,
+        return {**self.extra, "name": self.name, "technique": self.technique,
                 "output": {"width": self.width, "height": self.height}, "mesh": self.mesh,
                 "camera": self.camera, "lights": self.lights, "material": self.material,
                 "table": self.table, "render": self.render}
@@ -55,13 +56,15 @@ def from_dict(data: dict, name: str, path: Path | None = None) -> Scene:
         return Scene(name=name, path=path, technique=str(data["technique"]), width=width,
                      height=height, mesh=dict(data["mesh"]), camera=dict(data.get("camera", {})),
                      lights=[dict(x) for x in lights], material=dict(data.get("material", {})),
-                     table=dict(data.get("table", {})), render=dict(data.get("render", {})))
+                     table=dict(data.get("table", {})), render=dict(data.get("render", {})),
+                     extra={k: copy.deepcopy(v) for k, v in data.items() if k not in _KNOWN})
     except (TypeError, ValueError, AttributeError) as exc:
         if isinstance(exc, SceneError):
             raise
         raise SceneError(f"{where}: malformed scene ({exc})") from None
 
 
+_KNOWN = {"name", "technique", "output", "mesh", "camera", "lights", "material", "table", "render"}
 _PARSED: dict = {}
 
 

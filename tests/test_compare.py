@@ -87,3 +87,18 @@ def test_flip_figure_is_reported():
     res = compare(a * 0.5, a, TOL)
     assert res.figures["flip_mean"] > 0.01 and res.flip.shape == (64, 64)
     assert compare(a, a, TOL).figures["flip_mean"] == 0
+
+
+def test_relative_tolerance_for_hdr_images():
+    """relative = true: an error is measured against the brightest reference value nearby, so a
+    sun of 500 that is 4 % off passes (it fails absolute thresholds), while the same 0.05 error
+    on a dim sky still fails."""
+    ref = np.full((32, 32, 3), 0.8)
+    ref[10:12, 10:12] = 500.0
+    tol = dict(TOL, hard_fail=0.5)
+    sunny = ref.copy()
+    sunny[10:12, 10:12] *= 1.04
+    assert compare(sunny, ref, tol, with_flip=False).status == "fail"
+    assert compare(sunny, ref, dict(tol, relative=True), with_flip=False).status == "pass"
+    dim = ref + 0.05
+    assert compare(dim, ref, dict(tol, relative=True), with_flip=False).status == "fail"

@@ -401,9 +401,9 @@ def test_default_environment_basics():
     np.testing.assert_array_equal(env, V.default_environment(d))                  # deterministic
     # brighter towards +y: points of one checker cell, and of two cells alike (same longitude
     # column, same parity) above and below the horizon
-    high, low = V.default_environment(E.latlong_dir(0.53, [24 / 180, 43 / 180]))
+    high, low = V.default_environment(E.latlong_dir(0.56, [24 / 180, 43 / 180]))
     assert (high > low).all()
-    sky, ground = V.default_environment(E.latlong_dir(0.53, [56 / 180, 146 / 180]))
+    sky, ground = V.default_environment(E.latlong_dir(0.56, [56 / 180, 146 / 180]))
     assert (sky > 1.5 * ground).all()
     # no texel outside the sun exceeds a few units, every one inside is the sun
     assert env[env.max(-1) < 100].max() < 3
@@ -432,10 +432,14 @@ def test_default_environment_sun_where_documented():
 
 def test_default_environment_grid_shows_cells():
     # across a longitude line the hue changes; across a latitude line the checker flips
-    a, b = V.default_environment(E.latlong_dir([0.5 - 0.01, 0.5 + 0.01], [0.3, 0.3]))
+    edge = 0.5 + 0.5 / 16                                # the first longitude line right of −z
+    a, b = V.default_environment(E.latlong_dir([edge - 0.01, edge + 0.01], [0.3, 0.3]))
     assert np.abs(a / a.sum() - b / b.sum()).max() > 0.02
-    line = V.default_environment(E.latlong_dir(0.5, 0.3))                     # on the line u = ½
+    line = V.default_environment(E.latlong_dir(edge, 0.3))
     assert line.sum() < 0.5 * min(a.sum(), b.sum())
+    # no line on the maps' seams: the paraboloid rim (longitude ±90°), the cube's side edges, −z
+    for u in (0.75, 0.25, 0.5, 0.625, 0.875, 0.125, 0.375):
+        assert V.default_environment(E.latlong_dir(u, 0.3)).sum() > 0.5 * min(a.sum(), b.sum())
 
 
 # --- lat-long files and lookups -------------------------------------------------------------------
@@ -514,7 +518,7 @@ def test_sample_latlong_of_baked_default_environment():
     bake = V.default_environment(d)
     q = DIRS[:500]
     u, v = E.latlong_coords(q)
-    theta, phi = 180 * v, 360 * u                   # degrees; grid lines every 22.5°
+    theta, phi = 180 * v, 360 * u + 11.25           # degrees; grid lines every 22.5° (phi offset)
     to_line = np.minimum(np.abs(theta - 22.5 * np.round(theta / 22.5)),
                          np.abs(phi - 22.5 * np.round(phi / 22.5)) * np.sin(np.radians(theta)))
     keep = (to_line > 1.2) & (np.abs(90 - theta) > 1.2)   # off lines and horizon by > 2 texels

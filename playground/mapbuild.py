@@ -1,0 +1,123 @@
+"""Building environment maps from an environment by filtered resampling (float64 numpy).
+
+``env`` is any function of directions, ``env(dirs (N, 3)) -> radiance (N, 3)``: the procedural
+:func:`playground.environment.default_environment`, or a lat-long image through
+:func:`latlong_env`. Each texel is the **box filter** of ``env`` over the texel's square in (s, t):
+the mean of ``samples × samples`` sub-samples at ((i + (a + ½)/samples)/res). That is the filter a
+texture lookup assumes (a texel stands for its footprint, not for its centre), and it cannot ring:
+its weights are positive, so a texel lies between the smallest and the largest radiance it covers,
+and a bright sun stays a bright, non-negative blob. ``samples = 1`` is point sampling — the
+nearest-neighbour resampling whose aliasing the lessons show.
+
+Layouts and conventions are those of :mod:`playground.envmap`; past the rim of a disk map:
+
+* paraboloid: a **guard band**. The paraboloid formula r = (2x, 2y, ±(1 − ρ²))/(1 + ρ²) goes on
+  past the rim ρ = 1 into the other hemisphere, so every texel of the square holds the direction it
+  would have if the mirror went on. Bilinear taps outside the disk then read what lies just behind
+  the rim, and the seam between the halves disappears. ``guard=False`` leaves black there, the way
+  a map without one is stored;
+* sphere: the whole rim is the one direction −z (eye space), which texels past it repeat.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import envmap
+
+CHUNK = 1 << 18              # sub-samples per call of env: bounded memory for any resolution
+
+
+def _sub(res, samples):
+    """Sub-sample coordinates along one axis, (res, samples): texel i, sub-sample a."""
+    return (np.arange(res)[:, None] + (np.arange(samples)[None, :] + 0.5) / samples) / res
+
+
+def sample_dirs(kind, res, samples=3, guard=True):
+    """(dirs, valid): the sub-sample directions, shaped like the map + (samples², 3), and which of
+    them see the environment (False: past the rim of a paraboloid map without guard band)."""
+    res, samples = envmap._res(kind, res), int(samples)
+    if samples < 1:
+        raise ValueError(f"samples must be a positive integer, got {samples!r}")
+    c = _sub(res, samples).ravel()                                 # (res·samples,)
+    k = samples
+    if kind == "cube":                          # row i: t = (i + ½)/res (GL's first row is t = 0)
+        s, t = c[None, None, :], c[None, :, None]
+        d = envmap.cube_map_dir(np.arange(6)[:, None, None], s, t)            # (6, R, R, 3)
+        d = d.reshape(6, res, k, res, k, 3).transpose(0, 1, 3, 2, 4, 5)
+        return d.reshape(6, res, res, k * k, 3), np.ones((6, res, res, k * k), bool)
+    if kind == "latlong":
+        u = _sub(2 * res, samples).ravel()
+        d = envmap.latlong_dir(u[None, :], c[:, None])
+        d = d.reshape(res, k, 2 * res, k, 3).transpose(0, 2, 1, 3, 4)
+        return d.reshape(res, 2 * res, k * k, 3), np.ones((res, 2 * res, k * k), bool)
+    s, t = np.broadcast_arrays(c[None, :], c[::-1, None])          # top row first: t = 1 at row 0
+    x, y = 2 * s - 1, 2 * t - 1
+    rho2 = x * x + y * y
+    if kind == "sphere":
+        x, y = envmap._disk(s, t, "sample_dirs", clamp=True)
+        d = envmap._sphere_dir(x, y)[None]
+        valid = np.ones(rho2.shape, bool)[None]
+    else:
+        z = 1.0 - rho2                                             # not clamped: the guard band
+        d = np.stack([np.stack([2 * x, 2 * y, h * z], -1) for h in (1.0, -1.0)])
+        d /= np.linalg.norm(d, axis=-1, keepdims=True)
+        valid = np.broadcast_to(rho2 <= 1.0 if not guard else np.ones(rho2.shape, bool), d.shape[:-1])
+    n = d.shape[0]
+    d = d.reshape(n, res, k, res, k, 3).transpose(0, 1, 3, 2, 4, 5).reshape(n, res, res, k * k, 3)
+    valid = np.ascontiguousarray(valid).reshape(n, res, k, res, k).transpose(0, 1, 3, 2, 4)
+    valid = valid.reshape(n, res, res, k * k)
+    return (d[0], valid[0]) if kind == "sphere" else (d, valid)
+
+
+def evaluate(env, dirs) -> np.ndarray:
+    """``env`` at directions (..., 3) in chunks -> float64 (..., 3); ValueError when env returns
+    the wrong shape, NaN/Inf or negative radiance."""
+    flat = dirs.reshape(-1, 3)
+    out = np.empty((len(flat), 3))
+    name = getattr(env, "__name__", "env")
+    for a in range(0, len(flat), CHUNK):
+        v = np.asarray(env(flat[a:a + CHUNK]), dtype=np.float64)
+        if v.shape != (min(CHUNK, len(flat) - a), 3):
+            raise ValueError(f"{name}(dirs) must return radiance of shape (N, 3) for N directions; "
+                             f"got {v.shape} for N = {min(CHUNK, len(flat) - a)}")
+        if not np.isfinite(v).all() or (v < 0).any():
+            raise ValueError(f"{name}(dirs) returned NaN, Inf or negative radiance; an environment "
+                             "must be finite and non-negative")
+        out[a:a + CHUNK] = v
+    return out.reshape(dirs.shape)
+
+
+def build(kind, env, res, samples=3, guard=True, eye_to_world=None) -> np.ndarray:
+    """The map of ``kind`` ("sphere", "cube", "paraboloid", "latlong") at ``res``, float32, shaped
+    (res, res, 3), (6, res, res, 3), (2, res, res, 3) or (res, 2·res, 3).
+
+    ``eye_to_world`` (3 × 3) rotates the map's own frame into the world: a sphere map is made for
+    the eye space of one view (its columns are the camera's right, up and backward vectors); a cube
+    or paraboloid map may be rotated too. None: the world frame.
+    """
+    d, valid = sample_dirs(kind, res, samples, guard)
+    if eye_to_world is not None:
+        m = np.asarray(eye_to_world, dtype=np.float64)
+        if m.shape != (3, 3) or not np.isfinite(m).all():
+            raise ValueError(f"eye_to_world must be a finite 3 × 3 matrix, got shape {m.shape}")
+        d = d @ m.T
+    value = np.zeros(d.shape)
+    value[valid] = evaluate(env, d[valid])
+    return value.mean(axis=-2).astype(np.float32)
+
+
+def latlong_env(image):
+    """An environment function that looks a lat-long image up bilinearly (see
+    :func:`playground.environment.sample_latlong`)."""
+    from .environment import sample_latlong
+    img = np.asarray(image, dtype=np.float64)
+
+    def latlong(dirs):
+        return sample_latlong(img, dirs)[..., :3]
+    return latlong
+
+
+def nbytes(kind, res, precision="float32") -> int:
+    """Bytes of a map's RGB texels at ``precision`` (what the GPU holds for it)."""
+    texels = {"sphere": 1, "cube": 6, "paraboloid": 2, "latlong": 2}[kind] * res * res
+    return texels * 3 * {"float32": 4, "float16": 2, "uint8": 1}[precision]

@@ -1,0 +1,237 @@
+"""The envmaps lesson's renderer against independent truth: a float64 numpy model of GL_LINEAR
+lookups of the same maps, the exact environment at the exact reflection vector, and the lesson's
+own claims (guard band, seamless cube filtering, view independence, the 1999 texture-matrix path).
+
+Tolerances: the GPU's bilinear weights have 8 fractional bits on some hardware (1/256 of a texel
+step), so lookups are compared to 1 % of the local texel contrast plus 1e-3 relative.
+"""
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from playground import camera as cam
+from playground import envmap as E
+from playground import environment as V
+from playground import lessons, mapbuild, render
+
+LESSON = lessons.get("envmaps")
+MOD = LESSON.module()
+PIXEL = [n for n in LESSON.scenes if LESSON.scene(n).render.get("path", "pixel") == "pixel"]
+
+
+def variant(name, **sections):
+    sc = copy.deepcopy(LESSON.scene(name))
+    for section, values in sections.items():
+        target = sc.extra.setdefault("map", {}) if section == "map" else getattr(sc, section)
+        target.update(values)
+    return sc
+
+
+def bilinear(img, s, t):
+    """GL_LINEAR + CLAMP_TO_EDGE of a top-row-first image (H, W, C) at (s, t), float64."""
+    h, w = img.shape[:2]
+    x = np.clip(s * w - 0.5, 0, w - 1)
+    y = np.clip((1 - t) * h - 0.5, 0, h - 1)
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
+    return ((img[y0, x0] * (1 - fx) + img[y0, x1] * fx) * (1 - fy)
+            + (img[y1, x0] * (1 - fx) + img[y1, x1] * fx) * fy)
+
+
+def cube_lookup(faces, r):
+    """GL_LINEAR per face (not seamless) of a cube map in envmap's layout; also how far each
+    lookup is from its face's edge, in texels."""
+    face, s, t = E.cube_map_coords(r)
+    res = faces.shape[1]
+    out = np.stack([bilinear(faces[f][::-1], s, t) for f in range(6)])    # row 0 is t = 0
+    margin = np.minimum.reduce([s * res, (1 - s) * res, t * res, (1 - t) * res]) - 0.5
+    return out[face, np.arange(len(r))], margin
+
+
+def model(scene, g):
+    """What the pixel path should give at each covered pixel: the map looked up at the exact
+    reflection vector, bilinearly, in float64 (cube: and the distance to the face edges)."""
+    cov = g["coverage"]
+    r = E.reflect(g["view"][cov], cam.normalize(g["normal"][cov]))
+    r = r @ MOD.eye_to_world(scene)                         # into the map's frame
+    m = MOD.truth(scene).astype(np.float64)
+    kind = MOD.map_spec(scene)["kind"]
+    if kind == "sphere":
+        return bilinear(m, *E.sphere_map_coords(r)), None
+    if kind == "cube":
+        return cube_lookup(m, r)
+    half, s, t = E.paraboloid_coords(r)
+    both = np.stack([bilinear(m[h], s, t) for h in (0, 1)])
+    return both[half, np.arange(len(r))], None
+
+
+@pytest.mark.parametrize("name", PIXEL)
+def test_pixel_path_is_a_bilinear_lookup_at_the_exact_reflection(ctx, name):
+    sc = LESSON.scene(name)
+    img = MOD.render_with(sc)
+    assert img.dtype == np.float32 and np.isfinite(img).all()
+    g = render.gbuffer(sc)
+    want, margin = model(sc, g)
+    got = img[g["coverage"], :3].astype(np.float64)
+    keep = np.ones(len(got), bool) if margin is None else margin > 1.0   # away from face edges
+    # the texel contrast around each lookup bounds what 8-bit bilinear weights can change
+    err = np.abs(got - want)[keep]
+    tol = 1e-3 * np.abs(want[keep]) + 0.01 * np.abs(want[keep]).max(-1, keepdims=True) + 1e-4
+    assert np.mean(err <= tol) > 0.99, np.percentile(err / tol, [50, 99, 100])
+
+
+@pytest.mark.parametrize("name", [n for n in PIXEL if "half_height" not in LESSON.scene(n).camera
+                                  or LESSON.scene(n).camera["half_height"] > 0.5])
+def test_pixel_path_approaches_the_exact_mirror(ctx, name):
+    """Against the environment at the exact reflection vector the error is the map's blur: small
+    in the median (the sun and the thin lines aside) and nowhere NaN. (Not for the magnified
+    views, where a texel covers many pixels and blur is all there is to see.)"""
+    sc = LESSON.scene(name)
+    img, ex = MOD.render_with(sc), MOD.exact(sc)
+    cov = ex[..., 3] > 0
+    assert ((img[..., 3] > 0) == cov).mean() > 0.995
+    rel = np.abs(img[cov, :3] - ex[cov, :3]).max(-1) / (ex[cov, :3].max(-1) + 0.05)
+    assert np.median(rel) < 0.05, np.median(rel)
+
+
+def _exact_error(sc, img):
+    """Mean relative error against the exact mirror, the sun's pixels aside (one of them would
+    outweigh the rest of the image)."""
+    ex = MOD.exact(sc)
+    keep = (ex[..., 3] > 0) & (ex[..., :3].max(-1) < 5)
+    return float(np.mean(np.abs(img[keep, :3] - ex[keep, :3]).max(-1) / (ex[keep, :3].max(-1) + 0.05)))
+
+
+def test_guard_band_removes_the_seam(ctx):
+    """At the magnified rim a map without guard band is darker and further from the exact
+    image; with it the rim is not darker than the exact mirror."""
+    sc = LESSON.scene("paraboloid_seam")
+    with_guard = MOD.render_with(sc)
+    without = MOD.render_with(sc, MOD.truth(sc, guard=False))
+    ex = MOD.exact(sc)
+    g = render.gbuffer(sc)
+    r = E.reflect(g["view"], cam.normalize(g["normal"]))
+    rim = np.abs(r[..., 2]) < 0.02                          # the pixels that look up the rim
+    assert rim.sum() > 100
+    assert without[rim, :3].mean() < 0.9 * with_guard[rim, :3].mean()
+    assert with_guard[rim, :3].mean() > 0.97 * ex[rim, :3].mean()
+    err = lambda img: np.abs(img[rim, :3] - ex[rim, :3]).mean()      # noqa: E731
+    assert err(with_guard) < 0.5 * err(without)
+
+
+def test_seamless_cube_filtering_is_continuous_across_the_edge(ctx):
+    """With seamless filtering off, GL clamps at each face's edge: a step where the magnified
+    view crosses from +Z to +Y; on, the image changes there no faster than elsewhere."""
+    sc = LESSON.scene("cube_edge")
+    on = MOD.render_with(sc)
+    off = MOD.render_with(variant("cube_edge", map={"seamless": False}))
+    assert np.isfinite(off).all()
+    g = render.gbuffer(sc)
+    face = np.full(g["coverage"].shape, -1)
+    face[g["coverage"]] = E.cube_map_coords(E.reflect(g["view"][g["coverage"]],
+                                                      cam.normalize(g["normal"][g["coverage"]])))[0]
+    assert set(np.unique(face)) == {2, 4}                   # +Y and +Z, nothing else
+    across = face[1:] != face[:-1]                          # vertical neighbours on two faces
+
+    def step_ratio(img):
+        steps = np.abs(np.diff(img[..., :3].sum(-1), axis=0))
+        return steps[across].mean() / np.median(steps[~across])
+
+    assert step_ratio(off) > 3 * step_ratio(on)
+    assert _exact_error(sc, on) < _exact_error(sc, off)
+
+
+def test_paraboloid_map_is_view_independent_sphere_map_is_not(ctx):
+    """One paraboloid map serves a rotated view as well as the original one. A sphere map made
+    for the original view is wrong under the rotated one in the 1999 pipeline (GL_SPHERE_MAP
+    texgen works in the current eye space) and fine again when rebuilt for it."""
+    rotated = {"eye": [3.0, 2.0, 2.4], "target": [0.0, 0.0, 0.0]}
+    para = variant("mirror_paraboloid", camera=rotated)
+    original = _exact_error(LESSON.scene("mirror_paraboloid"),
+                            MOD.render_with(LESSON.scene("mirror_paraboloid")))
+    assert _exact_error(para, MOD.render_with(para)) < 1.5 * original
+    base = LESSON.scene("sphere_map_vertex")
+    cam_rot = dict(base.camera, **rotated)
+    stale = variant("sphere_map_vertex", camera=cam_rot, map={"view": base.camera})
+    fresh = variant("sphere_map_vertex", camera=cam_rot)
+    stale_err = _exact_error(stale, MOD.render_with(stale))
+    fresh_err = _exact_error(fresh, MOD.render_with(fresh))
+    assert stale_err > 2 * fresh_err, (stale_err, fresh_err)
+    # per pixel, r goes into the old map's eye space: the values stay right, even seen from
+    # behind, where the middle of the ball looks up the map's singular point (the rim); the
+    # unbounded anisotropy there blurs a few pixels, not the image
+    behind = dict(LESSON.scene("mirror_sphere_map").camera, eye=[0.0, -0.6, -4.0])
+    per_pixel = variant("mirror_sphere_map", camera=behind,
+                        map={"view": LESSON.scene("mirror_sphere_map").camera})
+    img = MOD.render_with(per_pixel)
+    assert np.isfinite(img).all()
+    assert _exact_error(per_pixel, img) < 1.5 * _exact_error(
+        LESSON.scene("mirror_sphere_map"), MOD.render_with(LESSON.scene("mirror_sphere_map")))
+
+
+@pytest.mark.parametrize("kind", ["paraboloid", "sphere", "cube"])
+def test_1999_vertex_path_converges_to_the_pixel_path(ctx, kind):
+    """Per-vertex reflection vectors (texgen, texture matrix, projective divide) agree with the
+    per-pixel lookup up to the interpolation of r across triangles: 4× the tessellation shrinks
+    the difference (second order), and the texture matrix gets the halves right everywhere."""
+    name = {"paraboloid": "paraboloid_texmatrix", "sphere": "sphere_map_vertex",
+            "cube": "paraboloid_texmatrix"}[kind]
+    maps = {"cube": {"kind": "cube", "res": 48}}.get(kind, {})
+
+    def diff(segments):
+        mesh = {"segments": segments, "rings": segments // 2}
+        v = variant(name, mesh=mesh, map=maps)
+        p = variant(name, mesh=mesh, map=maps, render={"path": "pixel"})
+        a, b = MOD.render_with(v), MOD.render_with(p)
+        assert np.isfinite(a).all()
+        cov = (a[..., 3] > 0) & (b[..., 3] > 0)
+        return np.abs(a[cov, :3] - b[cov, :3]).max(-1) / (b[cov, :3].max(-1) + 0.05)
+
+    coarse, fine = diff(24), diff(96)
+    assert np.median(fine) < 0.3 * np.median(coarse), (np.median(coarse), np.median(fine))
+    assert np.percentile(fine, 95) < 0.05
+
+
+def test_bright_sun_filters_without_ringing_or_nan(ctx):
+    """The box filter keeps every texel within the range of the radiance it covers: the sun's
+    texels are bright, none overshoots 500, none goes negative, and the GPU lookup stays finite
+    (RGBA32F read back, where an 8-bit target would hide NaN)."""
+    for kind, res in (("cube", 8), ("paraboloid", 16), ("sphere", 16), ("cube", 128)):
+        m = mapbuild.build(kind, V.default_environment, res, 4,
+                           eye_to_world=np.eye(3) if kind != "sphere" else None)
+        assert np.isfinite(m).all() and m.min() > 0 and m.max() <= V.SUN_RADIANCE.max()
+        assert m.max() > 2                      # the sun is in, smeared over its texels
+    sc = LESSON.scene("mirror_cube")
+    img = MOD.render_with(sc)
+    assert img[..., :3].max() <= V.SUN_RADIANCE.max() and img.min() >= 0
+
+
+def test_8_bit_maps_clamp_the_sun(ctx):
+    """A 1999 RGBA8 map cannot hold radiance above 1: the reflected sun is clipped to white."""
+    sc = variant("mirror_paraboloid", map={"precision": "uint8"})
+    img = MOD.render_with(sc)
+    assert img[..., :3].max() <= 1.0 + 1e-6
+    assert MOD.render_with(LESSON.scene("mirror_paraboloid"))[..., :3].max() > 100
+
+
+def test_scenes_build_only_what_they_use(ctx):
+    """Model only what a scene needs: one map of the scene's kind, one pass (two for the 1999
+    paraboloid), and scenes that share a map share one build."""
+    from playground.checker import Context
+    from playground.sandbox import StudentRun
+    for name in LESSON.scenes:
+        sc = LESSON.scene(name)
+        c = Context(LESSON, LESSON.solution_dir, StudentRun(outputs={MOD.map_key(sc): MOD.truth(sc)}), [])
+        MOD.render(sc, c)
+        st = c.stats[name]
+        kind = MOD.map_spec(sc)["kind"]
+        res = int(MOD.map_spec(sc)["res"])
+        assert st["map"] == kind
+        assert st["texels"] == {"sphere": 1, "cube": 6, "paraboloid": 2}[kind] * res * res
+        assert st["passes"] == (2 if (kind == "paraboloid" and sc.render["path"] == "vertex") else 1)
+    keys = [MOD.map_key(LESSON.scene(n)) for n in LESSON.scenes]
+    assert keys.count(MOD.map_key(LESSON.scene("mirror_paraboloid"))) == 4   # one build for four
