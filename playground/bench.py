@@ -11,6 +11,66 @@ from pathlib import Path
 from . import lessons
 
 
+def frame_ms(passes, repeats: int) -> float:
+    """Median milliseconds to run ``passes`` once, with glFinish, after one warm-up run (which
+    compiles, uploads and draws once)."""
+    from . import gpu
+    from .passes import run
+    ctx = gpu.context()
+    for p in passes:
+        run(p)
+    ctx.finish()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for p in passes:
+            run(p)
+        ctx.finish()
+        times.append((time.perf_counter() - t) * 1000)
+    return statistics.median(times)
+
+
+_PYRENDER: dict = {}
+
+
+def pyrender_frame_ms(sc, repeats: int) -> float | None:
+    """Median milliseconds of pyrender drawing the scene's mesh with its own PBR shading (and its
+    readback): the independent rasteriser as the baseline a frame is compared with. None when
+    pyrender is not installed."""
+    import os
+    import numpy as np
+    try:
+        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+        import pyrender
+    except ImportError:
+        return None
+    from . import gpu, render
+    from .camera import look_at
+    s = render.setup(sc)
+    scn = pyrender.Scene(ambient_light=[0.02, 0.02, 0.02])
+    scn.add(pyrender.Mesh.from_trimesh(s.mesh.to_trimesh(), smooth=True))
+    if s.camera.orthographic:
+        hh = float(sc.camera.get("half_height", 1.5))
+        cam = pyrender.OrthographicCamera(xmag=hh * sc.width / sc.height, ymag=hh)
+    else:
+        cam = pyrender.PerspectiveCamera(yfov=np.radians(float(sc.camera.get("fov_y", 40.0))),
+                                         aspectRatio=sc.width / sc.height)
+    scn.add(cam, pose=np.linalg.inv(s.camera.view))
+    light = s.lights[0].direction if s.lights else -s.camera.forward
+    scn.add(pyrender.DirectionalLight(intensity=3.0), pose=np.linalg.inv(look_at(light, [0, 0, 0])))
+    # Kept alive for the process: pyrender's delete() (also run by its __del__) calls eglTerminate
+    # on the display our own context shares (see tests/test_geometry.py).
+    r = _PYRENDER.setdefault((sc.width, sc.height), pyrender.OffscreenRenderer(sc.width, sc.height))
+    r.render(scn)
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        r.render(scn)
+        times.append((time.perf_counter() - t) * 1000)
+    gpu.context()                                           # make ours current again
+    return statistics.median(times)
+
+
 def check_latency(runs: int = 7, lesson_id: str = "phong-table") -> int:
     """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images written)."""
     lesson = lessons.get(lesson_id)

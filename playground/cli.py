@@ -93,6 +93,13 @@ def cmd_render(a) -> int:
     from .checker import render_submission
     sc = scene.load(a.scene)
     lesson = lessons.get(sc.technique)
+    if a.env:
+        if "map" not in sc.extra:
+            raise UsageError(f"--env: {a.scene} has no [map] table, so it looks up no "
+                             "environment (scenes of the envmaps lesson do)")
+        from .environment import load_latlong
+        load_latlong(a.env)          # a clear error here, before any student code runs
+        sc.extra["map"]["environment"] = str(Path(a.env).resolve())
     img = render_submission(lesson, Path(a.submission) if a.submission else lesson.solution_dir,
                             [sc])[sc.name]
     images.write(a.output, img)
@@ -110,6 +117,14 @@ def cmd_figures(a) -> int:
                   for n in lesson.meta.get("figures", [])]
         for name, img in render_submission(lesson, lesson.solution_dir, scenes).items():
             print("wrote", images.write(lesson.path / "figures" / f"{name}.png", img))
+        if (lesson.path / "figures.py").is_file():      # composite figures, made by the lesson
+            import importlib.util
+            spec = importlib.util.spec_from_file_location(
+                f"figures_{lesson.id.replace('-', '_')}", lesson.path / "figures.py")
+            mod = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(mod)
+            for path in mod.main(lesson.path / "figures"):
+                print("wrote", path)
     return 0
 
 
@@ -169,7 +184,7 @@ def cmd_doctor(a) -> int:
 def cmd_bench(a) -> int:
     if a.check_latency:
         from .bench import check_latency
-        return check_latency(a.runs)
+        return check_latency(a.runs, a.lesson or "phong-table")
     if a.grade_throughput:
         from .bench import grade_throughput
         return grade_throughput(a.students, a.jobs)
@@ -200,6 +215,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("scene")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--submission", help="render with these files instead of the lesson's solution")
+    s.add_argument("--env", help="a lat-long (2:1) HDR, EXR or PNG environment for scenes with a "
+                   "[map] table, instead of the procedural default")
     s.add_argument("--term", action="store_true")
     s.set_defaults(fn=cmd_render)
     s = sub.add_parser("figures", help="re-render the lesson text's figures")
@@ -232,7 +249,8 @@ def parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench", help="benchmarks (see the README for the figures)")
     s.add_argument("lesson", nargs="?", help="run the lesson's own benchmark (its bench.py)")
     s.add_argument("--check-latency", action="store_true",
-                   help="median wall time of a cold `playground check phong-table` process")
+                   help="median wall time of a cold `playground check LESSON` process "
+                   "(default phong-table)")
     s.add_argument("--runs", type=int, default=7)
     s.add_argument("--grade-throughput", action="store_true",
                    help="grade a synthetic class and report submissions per second")

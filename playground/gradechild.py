@@ -39,9 +39,11 @@ def preload(lesson_ids) -> None:
     from . import checker, compare, lessons, render, report  # noqa: F401
     for lesson_id in lesson_ids:
         lesson = lessons.get(lesson_id)
-        lesson.module()
+        mod = lesson.module()
         for name in lesson.scenes:
             lesson.scene(name)
+        if hasattr(mod, "prepare"):            # the lesson's own truth (numpy only), made once
+            mod.prepare()
         # not references.load(): reading images starts OpenImageIO's thread pool, and a
         # forked child inherits a pool whose threads it does not have
 

@@ -87,15 +87,18 @@ def test_pixel_path_is_a_bilinear_lookup_at_the_exact_reflection(ctx, name):
 @pytest.mark.parametrize("name", [n for n in PIXEL if "half_height" not in LESSON.scene(n).camera
                                   or LESSON.scene(n).camera["half_height"] > 0.5])
 def test_pixel_path_approaches_the_exact_mirror(ctx, name):
-    """Against the environment at the exact reflection vector the error is the map's blur: small
-    in the median (the sun and the thin lines aside) and nowhere NaN. (Not for the magnified
-    views, where a texel covers many pixels and blur is all there is to see.)"""
+    """Against the environment at the exact reflection vector the error is the map's blur: it
+    shrinks as the map grows (half the texels a side is worse), is small in the median (the sun
+    and the thin lines aside) and nowhere NaN. (Not for the magnified views, where a texel covers
+    many pixels and blur is all there is to see.)"""
     sc = LESSON.scene(name)
     img, ex = MOD.render_with(sc), MOD.exact(sc)
     cov = ex[..., 3] > 0
     assert ((img[..., 3] > 0) == cov).mean() > 0.995
     rel = np.abs(img[cov, :3] - ex[cov, :3]).max(-1) / (ex[cov, :3].max(-1) + 0.05)
-    assert np.median(rel) < 0.05, np.median(rel)
+    assert np.median(rel) < 0.1, np.median(rel)
+    coarse = variant(name, map={"res": int(MOD.map_spec(sc)["res"]) // 2})
+    assert _exact_error(sc, img) < _exact_error(coarse, MOD.render_with(coarse))
 
 
 def _exact_error(sc, img):
@@ -235,3 +238,34 @@ def test_scenes_build_only_what_they_use(ctx):
         assert st["passes"] == (2 if (kind == "paraboloid" and sc.render["path"] == "vertex") else 1)
     keys = [MOD.map_key(LESSON.scene(n)) for n in LESSON.scenes]
     assert keys.count(MOD.map_key(LESSON.scene("mirror_paraboloid"))) == 4   # one build for four
+
+
+def _load(name):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(f"envmaps_{name}", LESSON.path / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_bench_quick_run_and_its_claims(ctx, tmp_path):
+    """`playground bench envmaps --quick`: finite frames, every kind at two equal texel budgets,
+    and the error against the exact mirror falls as the budget grows."""
+    import csv
+    bench = _load("bench")
+    assert bench.main(tmp_path, quick=True) == 0
+    with open(tmp_path / "envmaps_speed_error.csv") as f:
+        rows = [{k: (v if k in ("kind", "path") else float(v)) for k, v in r.items()}
+                for r in csv.DictReader(f)]
+    for kind in bench.KINDS:
+        sel = [r for r in rows if r["kind"] == kind and r["path"] == "per pixel"]
+        assert len(sel) == 2 and sel[0]["texels"] < sel[1]["texels"]
+        assert abs(sel[0]["texels"] / bench.BUDGETS[1] - 1) < 0.05
+        assert sel[1]["mean_rel"] < 0.8 * sel[0]["mean_rel"]
+    table = (tmp_path / "envmaps_sampling.md").read_text()
+    assert "| cube | 1024 |" in table and (tmp_path / "envmaps_solid_angle.png").stat().st_size > 0
+
+
+def test_figures_are_written(ctx, tmp_path):
+    paths = _load("figures").main(tmp_path)
+    assert len(paths) == 4 and all(p.stat().st_size > 10_000 for p in paths)

@@ -32,7 +32,7 @@ PROBE_TOL = 2e-4
 
 # ---- the scene's map -----------------------------------------------------------------------------
 def map_spec(scene) -> dict:
-    spec = {"kind": "paraboloid", "res": 64, "samples": 3, "precision": "float32",
+    spec = {"kind": "paraboloid", "res": 64, "samples": 2, "precision": "float32",
             "seamless": True, "environment": "default", **scene.extra.get("map", {})}
     if spec["kind"] not in KIND_ID:
         raise StudentError(f"{scene.path or scene.name}: [map] kind must be one of "
@@ -323,7 +323,7 @@ def _shader_messages(ctx) -> list[str]:
         finite = np.isfinite(got).all(-1)
         # a modelled mistake is named even where it also makes NaN (1 + r_z = 0 at r = −z)
         hint = explain(got[finite], lambda m: pred(m)[finite], mistakes, PROBE_TOL,
-                       lambda i: f"{what} = {np.round(x[finite][i], 4)}")
+                       lambda i: f"{what} = {np.round(x[finite][i], 4)}") if finite.any() else None
         if not finite.all() and hint not in mistakes.values():
             i = int(np.argmin(finite))
             hint = f"{name} returns NaN/Inf for {what} = {np.round(x[i], 4)}."
@@ -331,7 +331,7 @@ def _shader_messages(ctx) -> list[str]:
             msgs.append(f"lookup.frag: {hint}")
     s_raw = got_s[:, :2]
     if not np.isfinite(s_raw[singular]).all():
-        msgs.append(f"lookup.frag: sphere_st returns NaN/Inf for r = (0, 0, −1), the sphere map's "
+        msgs.append("lookup.frag: sphere_st returns NaN/Inf for r = (0, 0, −1), the sphere map's "
                     "singular point (m = 0): return a point of the rim there, e.g. (1, 0.5).")
     elif (np.abs(np.hypot(s_raw[singular, 0] - 0.5, s_raw[singular, 1] - 0.5) - 0.5) > 1e-3).any():
         i = int(np.argmax(singular))
@@ -340,7 +340,17 @@ def _shader_messages(ctx) -> list[str]:
     return msgs
 
 
+def prepare() -> None:
+    """The reference maps of every scene (numpy only, cached): the grader's zygote calls this once
+    before it forks, a single check while the student's child process works."""
+    from playground import lessons
+    lesson = lessons.get("envmaps")
+    for name in lesson.scenes:
+        truth(lesson.scene(name))
+
+
 def early_checks(ctx) -> list[Check]:
+    prepare()
     return [numeric_check("lookup", messages(_shader_messages, ctx, shader="lookup.frag"),
                           ctx.lesson.points.get("lookup", 3), kind="shader")]
 

@@ -11,16 +11,14 @@ from __future__ import annotations
 import csv
 import importlib.util
 import shutil
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
 
 from playground import brdf, gpu, lessons, render, scene as scene_mod
-from playground.camera import look_at
+from playground.bench import frame_ms, pyrender_frame_ms
 from playground.checker import Context
-from playground.passes import Source, run
+from playground.passes import Source
 from playground.sandbox import StudentRun
 
 HERE = Path(__file__).resolve().parent
@@ -76,26 +74,11 @@ def reference(sc) -> np.ndarray:
     return render.per_pixel(sc, radiance)
 
 
-def _time(passes, repeats) -> float:
-    ctx = gpu.context()
-    for p in passes:                             # warm-up: compile, upload, first draw
-        run(p)
-    ctx.finish()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        for p in passes:
-            run(p)
-        ctx.finish()
-        times.append((time.perf_counter() - t) * 1000)
-    return statistics.median(times)
-
-
 def _measure(lesson, mod, sol, sc, ref, grazing, repeats, glsl_file=None) -> dict:
     ctx = _BenchContext(lesson, _outputs(sol, mod, sc), glsl_file)
     passes, target, resources = mod.build(sc, ctx)
     try:
-        ms = _time(passes, repeats)
+        ms = frame_ms(passes, repeats)
         img = target.read_float()
     finally:
         for r in resources:
@@ -106,36 +89,6 @@ def _measure(lesson, mod, sol, sc, ref, grazing, repeats, glsl_file=None) -> dic
     return {"ms": ms, "rms": float(np.sqrt((err[cov] ** 2).mean())), "max": float(err[cov].max()),
             "grazing_rms": float(np.sqrt((err[band] ** 2).mean())) if band.any() else float("nan"),
             "table_bytes": ctx.stats[sc.name]["table_bytes"], "finite": bool(np.isfinite(img).all())}
-
-
-def _pyrender_ms(sc, repeats) -> float | None:
-    try:
-        import os
-        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-        import pyrender
-    except ImportError:
-        return None
-    s = render.setup(sc)
-    scn = pyrender.Scene(ambient_light=[0.02, 0.02, 0.02])
-    scn.add(pyrender.Mesh.from_trimesh(s.mesh.to_trimesh(), smooth=True))
-    scn.add(pyrender.OrthographicCamera(xmag=sc.camera["half_height"], ymag=sc.camera["half_height"]),
-            pose=np.linalg.inv(s.camera.view))
-    light_pose = np.linalg.inv(look_at(s.lights[0].direction, [0, 0, 0]))
-    scn.add(pyrender.DirectionalLight(intensity=3.0), pose=light_pose)
-    # Kept alive for the process: pyrender's delete() (also run by its __del__) calls eglTerminate on
-    # the display our own context shares (see tests/test_geometry.py).
-    r = _KEEP.setdefault((sc.width, sc.height), pyrender.OffscreenRenderer(sc.width, sc.height))
-    r.render(scn)
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        r.render(scn)                                       # includes pyrender's readback
-        times.append((time.perf_counter() - t) * 1000)
-    gpu.context()                                           # make ours current again
-    return statistics.median(times)
-
-
-_KEEP: dict = {}
 
 
 def speed_error(out: Path, quick: bool) -> list[dict]:
@@ -166,7 +119,7 @@ def speed_error(out: Path, quick: bool) -> list[dict]:
     rows.append({"path": "per-pixel analytic", "precision": "float32", "size": 0,
                  **_measure(lesson, mod, sol, sc, ref, grazing, repeats,
                             HERE / "shaders" / "analytic_shade.glsl")})
-    ms = _pyrender_ms(base, repeats)
+    ms = pyrender_frame_ms(base, repeats)
     if ms is not None:
         rows.append({"path": "pyrender (baseline, its own PBR shading)", "precision": "float32",
                      "size": 0, "ms": ms, "rms": float("nan"), "max": float("nan"),

@@ -26,12 +26,16 @@ void main() {
     vec3 r = u_world_to_map * reflect_dir(n, v);
     // textureLod: no mipmaps, and no implicit derivatives inside the branches below
 #if MAP_KIND == 0
-    vec3 c = textureLod(u_sphere, sphere_st(r), 0.0).rgb;
+    vec3 p = vec3(sphere_st(r), 0.0);
+    vec3 c = textureLod(u_sphere, p.xy, 0.0).rgb;
 #elif MAP_KIND == 1
+    vec3 p = r;
     vec3 c = textureLod(u_cube, r, 0.0).rgb;
 #else
     vec3 p = paraboloid_st(r);
     vec3 c = p.z < 0.5 ? textureLod(u_front, p.xy, 0.0).rgb : textureLod(u_back, p.xy, 0.0).rgb;
 #endif
-    frag_color = vec4(c, 1.0);
+    // a lookup at NaN coordinates returns some texel, silently: show it as the NaN it is
+    bool bad = any(isnan(p)) || any(isinf(p)) || any(isnan(r));
+    frag_color = bad ? vec4(uintBitsToFloat(0x7fc00000u)) : vec4(c, 1.0);
 }
