@@ -238,6 +238,7 @@ def test_scenes_build_only_what_they_use(ctx):
         assert st["passes"] == (2 if (kind == "paraboloid" and sc.render["path"] == "vertex") else 1)
     keys = [MOD.map_key(LESSON.scene(n)) for n in LESSON.scenes]
     assert keys.count(MOD.map_key(LESSON.scene("mirror_paraboloid"))) == 4   # one build for four
+    assert len(set(keys)) == 3                  # three builds for the eight scenes
 
 
 def _load(name):
