@@ -140,3 +140,22 @@ def test_render_env_with_a_real_hdri(shared_data, tmp_path):
     assert np.isfinite(img).all() and cov.mean() > 0.5
     default = images.read(LESSON.reference_dir / "mirror_paraboloid.exr")
     assert np.abs(img[cov, :3] - default[cov, :3]).mean() > 0.05    # another environment
+
+
+def test_changed_signature_is_named_not_the_lessons_glsl(sub):
+    """A return type changed from the starter's would fail to compile in the lesson's GLSL that
+    calls it; the message names the student's function instead, and only the scenes that call
+    it fail."""
+    edit(sub / "lookup.frag", "vec3 paraboloid_st(vec3 r) {\n    float back = r.z < 0.0 ? 1.0 : 0.0;\n"
+         "    return vec3(0.5 * r.xy / (1.0 + abs(r.z)) + 0.5, back);",
+         "vec2 paraboloid_st(vec3 r) {\n    return 0.5 * r.xy / (1.0 + abs(r.z)) + 0.5;")
+    v = run_check(sub)
+    msg = messages(v, "lookup")
+    assert "must define `vec3 paraboloid_st(vec3 r)`" in msg and "`vec2 paraboloid_st(vec3 r)`" in msg
+    assert "probe_main" not in msg
+    for name in LESSON.scenes:
+        sc = LESSON.scene(name)
+        if MOD.map_spec(sc)["kind"] == "paraboloid" and sc.render["path"] == "pixel":
+            assert "paraboloid_st" in messages(v, f"image: {name}")
+        else:
+            assert passed(v, f"image: {name}"), name

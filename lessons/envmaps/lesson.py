@@ -11,6 +11,7 @@ and ``environment`` ("default" or a lat-long file).
 from __future__ import annotations
 
 import functools
+import re
 from pathlib import Path
 
 import numpy as np
@@ -283,10 +284,32 @@ SPHERE_MISTAKES = {
 }
 
 
+SIGNATURES = {"reflect_dir": ("vec3", "vec3 n, vec3 v"), "paraboloid_st": ("vec3", "vec3 r"),
+              "sphere_st": ("vec2", "vec3 r")}
+
+
+def student_glsl(ctx, names=tuple(SIGNATURES)) -> Source:
+    """lookup.frag, once the functions ``names`` are there with the starter's signatures: a changed
+    return type would otherwise fail to compile in the lesson's own GLSL that calls it, with an
+    error message pointing at a file the student never saw."""
+    src = ctx.glsl("lookup.frag")
+    code = re.sub(r"//[^\n]*|/\*.*?\*/", " ", src.text, flags=re.S)
+    for name in names:
+        ret, args = SIGNATURES[name]
+        params = r"\s*,\s*".join(r"vec3\s+\w+" for _ in args.split(","))
+        if not re.search(rf"\b{ret}\s+{name}\s*\(\s*(in\s+)?{params}\s*\)", code):
+            found = re.search(rf"\b(\w+)\s+{name}\s*\(([^)]*)\)", code)
+            yours = f"yours is `{found[1]} {name}({found[2].strip()})`" if found else \
+                "it is not there"
+            raise StudentError(f"lookup.frag must define `{ret} {name}({args})` as in the "
+                               f"starter file; {yours}.")
+    return src
+
+
 def _probe(ctx):
     n, v, r = probe_inputs()
     src = (Source.file(HERE / "shaders" / "probe_main.frag"),)
-    pipe = Pipeline((rnd.FULLSCREEN_VERT,), (ctx.glsl("lookup.frag"),) + src)
+    pipe = Pipeline((rnd.FULLSCREEN_VERT,), (student_glsl(ctx),) + src)
     out = []
     for i, (a, b) in enumerate(((n, v), (r, r), (r, r))):
         ta, tb = Texture(a[None].astype(np.float32)), Texture(b[None].astype(np.float32))
@@ -366,8 +389,12 @@ ALPHA_REPLACE = Blend("src_alpha", "zero")
 ALPHA_ADD = Blend("src_alpha", "one")
 
 
+USES = {"sphere": ("reflect_dir", "sphere_st"), "cube": ("reflect_dir",),
+        "paraboloid": ("reflect_dir", "paraboloid_st")}
+
+
 def _pixel_pipeline(ctx, kind) -> Pipeline:
-    student = ctx.glsl("lookup.frag")
+    student = student_glsl(ctx, USES[kind])      # only what this scene's shader calls
     return Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
                     (Source(f"MAP_KIND={kind}", f"#define MAP_KIND {KIND_ID[kind]}\n"), student,
                      Source.file(HERE / "shaders" / "pixel_main.frag")))
