@@ -173,12 +173,14 @@ def _plot(path: Path, rows):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for kind, marker in zip(KINDS, "os^"):
+    for i, (kind, marker) in enumerate(zip(KINDS, "os^")):
         sel = [r for r in rows if r["kind"] == kind and r["path"] == "per pixel"]
         x = [r["texels"] for r in sel]
-        a1.plot(x, [r["mean_rel"] for r in sel], marker=marker, label=f"{kind}: whole ball")
-        a1.plot(x, [r["seam_rel"] for r in sel], marker=marker, ls="--", label=f"{kind}: seam band")
-        a2.plot(x, [r["build_s"] for r in sel], marker=marker, label=f"{kind}: build (s)")
+        c = f"C{i}"                                  # one colour per map kind
+        a1.plot(x, [r["mean_rel"] for r in sel], marker=marker, color=c, label=f"{kind}: whole ball")
+        a1.plot(x, [r["seam_rel"] for r in sel], marker=marker, color=c, ls="--",
+                label=f"{kind}: seam band")
+        a2.plot(x, [r["build_s"] for r in sel], marker=marker, color=c, label=f"{kind}: build (s)")
     for a in (a1, a2):
         a.set_xscale("log")
         a.set_yscale("log")
