@@ -172,6 +172,9 @@ def _map_messages(ctx, scene) -> list[str]:
     what = f"maps.{BUILDER[s['kind']]}(env, {s['res']}, {s['samples']}" + \
         (", eye_to_world)" if s["kind"] == "sphere" else ")")
     got = student_map(ctx, scene, what)
+    if not np.any(got):
+        return [f"{what} returns only zeros (the starter's placeholder?): build the map as the "
+                "lesson text describes."]
     ref = truth(scene)
     bad = bad_fraction(got, ref)
     if bad <= MAP_BAD_FRACTION:
@@ -350,6 +353,8 @@ def _shader_messages(ctx) -> list[str]:
         if not finite.all() and hint not in mistakes.values():
             i = int(np.argmin(finite))
             hint = f"{name} returns NaN/Inf for {what} = {np.round(x[i], 4)}."
+        elif hint and hint not in mistakes.values():
+            hint = f"{name}: {hint}"                 # the numbers alone: say whose they are
         if hint:
             msgs.append(f"lookup.frag: {hint}")
     s_raw = got_s[:, :2]
