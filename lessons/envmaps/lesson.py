@@ -72,17 +72,20 @@ def builder_args(scene) -> tuple:
     return args + ((eye_to_world(scene),) if s["kind"] == "sphere" else ())
 
 
-@functools.lru_cache(maxsize=16)
-def _truth(key, kind, res, samples, env, e2w, guard=True):
-    return mapbuild.build(kind, env_function({"environment": env}), res, samples, guard,
-                          np.array(e2w).reshape(3, 3))
+@functools.lru_cache(maxsize=32)        # the scenes' maps and the mistake models' variants
+def _truth(kind, res, samples, env, e2w, guard=True):
+    m = mapbuild.build(kind, env_function({"environment": env}), res, samples, guard,
+                       np.array(e2w).reshape(3, 3))
+    m.setflags(write=False)              # shared by every caller
+    return m
 
 
 def truth(scene, **variant) -> np.ndarray:
-    """The map the scene should get, from :func:`playground.mapbuild.build` (cached)."""
-    s = {**map_spec(scene), **{k: v for k, v in variant.items() if k != "guard"}}
+    """The map the scene should get, from :func:`playground.mapbuild.build` (cached, read-only);
+    ``variant`` overrides [map] keys, or gives ``guard`` or ``e2w`` (eye_to_world)."""
+    s = {**map_spec(scene), **{k: v for k, v in variant.items() if k not in ("guard", "e2w")}}
     e2w = variant.get("e2w", eye_to_world(scene))
-    return _truth(map_key(scene), s["kind"], int(s["res"]), int(s["samples"]), s["environment"],
+    return _truth(s["kind"], int(s["res"]), int(s["samples"]), s["environment"],
                   tuple(np.asarray(e2w).ravel()), variant.get("guard", True))
 
 
