@@ -22,29 +22,34 @@ class ImageResult:
     display: tuple | None = None      # (yours, reference) as sRGB in [0, 1], for the pictures
 
 
+def _window(x: np.ndarray, k: int, op) -> np.ndarray:
+    """``op`` (np.minimum or np.maximum) over the (2k+1)² window around each pixel of x (H, W, …),
+    edges repeated. Separable: along rows, then along columns, 2(2k+1) passes, not (2k+1)²."""
+    h, w = x.shape[:2]
+    pad = np.pad(x, ((k, k), (0, 0)) + ((0, 0),) * (x.ndim - 2), mode="edge")
+    out = pad[:h].copy()
+    for dy in range(1, 2 * k + 1):
+        op(out, pad[dy:dy + h], out=out)
+    pad = np.pad(out, ((0, 0), (k, k)) + ((0, 0),) * (x.ndim - 2), mode="edge")
+    out = pad[:, :w].copy()
+    for dx in range(1, 2 * k + 1):
+        op(out, pad[:, dx:dx + w], out=out)
+    return out
+
+
 def neighbourhood_error(actual: np.ndarray, reference: np.ndarray, k: int) -> np.ndarray:
     """Per pixel, how far ``actual`` lies outside the range of reference values in the
     (2k+1)² window around it (max over channels). A rasteriser that samples half a pixel away
     produces values between neighbouring reference values, which this accepts; on flat regions
     the range is a single value and the test is as strict as a plain difference.
     """
-    h, w, _ = actual.shape
-    pad = np.pad(reference, ((k, k), (k, k), (0, 0)), mode="edge")
-    lo, hi = reference.copy(), reference.copy()
-    for dy in range(2 * k + 1):
-        for dx in range(2 * k + 1):
-            win = pad[dy:dy + h, dx:dx + w]
-            np.minimum(lo, win, out=lo)
-            np.maximum(hi, win, out=hi)
+    lo, hi = _window(reference, k, np.minimum), _window(reference, k, np.maximum)
     return np.maximum(np.maximum(lo - actual, actual - hi), 0.0).max(axis=2)
 
 
 def local_max(x: np.ndarray, k: int) -> np.ndarray:
     """The maximum of a 2D array over the (2k+1)² window around each pixel."""
-    h, w = x.shape
-    pad = np.pad(x, k, mode="edge")
-    return np.max([pad[dy:dy + h, dx:dx + w] for dy in range(2 * k + 1)
-                   for dx in range(2 * k + 1)], axis=0)
+    return _window(x, k, np.maximum)
 
 
 def display(img: np.ndarray) -> np.ndarray:
