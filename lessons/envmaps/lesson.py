@@ -377,7 +377,14 @@ def prepare() -> None:
     from playground import lessons
     lesson = lessons.get("envmaps")
     for name in lesson.scenes:
-        truth(lesson.scene(name))
+        sc = lesson.scene(name)
+        truth(sc)
+        # and the variants the mistake models rebuild, so a wrong map costs no build either
+        kind = map_spec(sc)["kind"]
+        variants = [{"samples": 1}] + ([{"guard": False}] if kind == "paraboloid" else []) + \
+            ([{"e2w": np.eye(3)}, {"e2w": eye_to_world(sc).T}] if kind == "sphere" else [])
+        for variant in variants:
+            truth(sc, **variant)
 
 
 def early_checks(ctx) -> list[Check]:
