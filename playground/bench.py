@@ -97,14 +97,11 @@ def check_latency(runs: int = 7, lesson_id: str = "phong-table") -> int:
 
 def lesson_bench(lesson, out, quick: bool = False, figures: bool = False) -> int:
     """A lesson's own benchmark: ``lessons/<id>/bench.py`` with ``main(out, quick, figures)``."""
-    import importlib.util
-    path = lesson.path / "bench.py"
-    if not path.is_file():
+    mod = lesson.module("bench")
+    if mod is None:
         from .lessons import LessonError
-        raise LessonError(f"lesson {lesson.id} has no benchmark ({path} does not exist)")
-    spec = importlib.util.spec_from_file_location(f"bench_{lesson.id.replace('-', '_')}", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+        raise LessonError(f"lesson {lesson.id} has no benchmark ({lesson.path / 'bench.py'} does "
+                          "not exist)")
     return mod.main(out, quick, figures)
 
 

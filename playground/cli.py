@@ -117,14 +117,9 @@ def cmd_figures(a) -> int:
                   for n in lesson.meta.get("figures", [])]
         for name, img in render_submission(lesson, lesson.solution_dir, scenes).items():
             print("wrote", images.write(lesson.path / "figures" / f"{name}.png", img))
-        if (lesson.path / "figures.py").is_file():      # composite figures, made by the lesson
-            import importlib.util
-            spec = importlib.util.spec_from_file_location(
-                f"figures_{lesson.id.replace('-', '_')}", lesson.path / "figures.py")
-            mod = importlib.util.module_from_spec(spec)
-            spec.loader.exec_module(mod)
-            for path in mod.main(lesson.path / "figures"):
-                print("wrote", path)
+        composites = lesson.module("figures")          # a lesson's own figures.py, if any
+        for path in composites.main(lesson.path / "figures") if composites else []:
+            print("wrote", path)
     return 0
 
 

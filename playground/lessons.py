@@ -50,11 +50,16 @@ class Lesson:
         tol.update(self.tolerance.get(scene_name, {}))
         return tol
 
-    def module(self):
-        """The lesson's own code (``lesson.py``): student calls, numeric checks, render passes."""
-        name = f"playground_lesson_{self.id.replace('-', '_')}"
+    def module(self, stem: str = "lesson"):
+        """The lesson's own code, loaded once per process: ``lesson.py`` (student calls, numeric
+        checks, render passes), or with ``stem`` another file of the folder (``bench``,
+        ``figures``); None if that optional file does not exist."""
+        name = f"playground_{stem}_{self.id.replace('-', '_')}"
         if name not in sys.modules:
-            spec = importlib.util.spec_from_file_location(name, self.path / "lesson.py")
+            path = self.path / f"{stem}.py"
+            if stem != "lesson" and not path.is_file():
+                return None
+            spec = importlib.util.spec_from_file_location(name, path)
             mod = importlib.util.module_from_spec(spec)
             sys.modules[name] = mod
             spec.loader.exec_module(mod)

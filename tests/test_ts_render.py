@@ -1,6 +1,4 @@
 """Torrance–Sparrow rendering against float64 truth: the four paths, constancy, hard cases."""
-import importlib.util
-
 import numpy as np
 import pytest
 
@@ -8,9 +6,7 @@ from playground import lessons, render, scene as scene_mod
 
 LESSON = lessons.get("torrance-sparrow")
 MOD = LESSON.module()
-spec = importlib.util.spec_from_file_location("ts_bench", LESSON.path / "bench.py")
-BENCH = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(BENCH)
+BENCH = LESSON.module("bench")
 SOL = BENCH._solution()
 
 
