@@ -183,6 +183,16 @@ def cube_map_dir(face, s, t):
     return r / np.linalg.norm(r, axis=-1, keepdims=True)
 
 
+def cube_faces(faces) -> np.ndarray:
+    """Six face images as a float32 (6, res, res, C) array, C in 1..4; ValueError otherwise."""
+    a = np.asarray(faces, dtype=np.float32)
+    if a.ndim == 3:
+        a = a[..., None]
+    if a.ndim != 4 or a.shape[0] != 6 or a.shape[1] != a.shape[2] or not 1 <= a.shape[3] <= 4:
+        raise ValueError(f"cube faces must be (6, res, res[, 1..4]), got shape {np.shape(faces)}")
+    return a
+
+
 def cube_faces_to_gl(faces) -> bytes:
     """Six face images (6, res, res[, C]) in this module's cube layout -> the bytes for moderngl:
 
@@ -194,12 +204,7 @@ def cube_faces_to_gl(faces) -> bytes:
     its top row is t = 1. A face image read from a file (top row first, the usual cube-face
     convention) is uploaded as it is.
     """
-    a = np.asarray(faces, dtype=np.float32)
-    if a.ndim == 3:
-        a = a[..., None]
-    if a.ndim != 4 or a.shape[0] != 6 or a.shape[1] != a.shape[2] or not 1 <= a.shape[3] <= 4:
-        raise ValueError(f"cube faces must be (6, res, res[, 1..4]), got shape {np.shape(faces)}")
-    return np.ascontiguousarray(a).tobytes()
+    return np.ascontiguousarray(cube_faces(faces)).tobytes()
 
 
 def paraboloid_coords(r):

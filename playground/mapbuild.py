@@ -115,9 +115,3 @@ def latlong_env(image):
     def latlong(dirs):
         return sample_latlong(img, dirs)[..., :3]
     return latlong
-
-
-def nbytes(kind, res, precision="float32") -> int:
-    """Bytes of a map's RGB texels at ``precision`` (what the GPU holds for it)."""
-    texels = {"sphere": 1, "cube": 6, "paraboloid": 2, "latlong": 2}[kind] * res * res
-    return texels * 3 * {"float32": 4, "float16": 2, "uint8": 1}[precision]

@@ -121,6 +121,15 @@ def program(pipeline: Pipeline):
     return prog
 
 
+def _texels(a: np.ndarray, precision: str) -> np.ndarray:
+    """Texel values in the format of ``precision``, contiguous, ready to upload."""
+    if precision not in _DTYPES:
+        raise ValueError(f"precision must be one of {sorted(_DTYPES)}, got {precision!r}")
+    if precision == "uint8":
+        return np.ascontiguousarray(np.round(np.clip(a, 0.0, 1.0) * 255.0).astype(np.uint8))
+    return np.ascontiguousarray(a, dtype=np.float16 if precision == "float16" else np.float32)
+
+
 class Texture:
     """A 2D texture made from a top-row-first array (H, W[, C]); UV (0, 0) is the bottom-left texel.
 
@@ -136,13 +145,7 @@ class Texture:
             a = a[:, :, None]
         if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4):
             raise ValueError(f"texture data must be (H, W[, 1..4]), got shape {np.shape(array)}")
-        if precision not in _DTYPES:
-            raise ValueError(f"precision must be one of {sorted(_DTYPES)}, got {precision!r}")
-        data = np.ascontiguousarray(a[::-1])
-        if precision == "uint8":
-            data = np.round(np.clip(data, 0.0, 1.0) * 255.0).astype(np.uint8)
-        else:
-            data = data.astype(np.float16 if precision == "float16" else np.float32)
+        data = _texels(a[::-1], precision)
         self.shape, self.precision = a.shape, precision
         self.nbytes = data.nbytes
         self.gl = gpu.context().texture((a.shape[1], a.shape[0]), a.shape[2], data.tobytes(),
@@ -158,20 +161,11 @@ class CubeTexture:
     ``precision`` as for :class:`Texture`."""
 
     def __init__(self, faces, precision: str = "float32"):
-        from .envmap import cube_faces_to_gl
-        a = np.asarray(faces, dtype=np.float64)
-        if a.ndim == 3:
-            a = a[..., None]
-        if precision not in _DTYPES:
-            raise ValueError(f"precision must be one of {sorted(_DTYPES)}, got {precision!r}")
-        if precision == "uint8":
-            data = np.round(np.clip(a, 0.0, 1.0) * 255.0).astype(np.uint8).tobytes()
-        else:
-            data = cube_faces_to_gl(a)
-            if precision == "float16":
-                data = np.frombuffer(data, np.float32).astype(np.float16).tobytes()
-        self.shape, self.precision, self.nbytes = a.shape, precision, len(data)
-        self.gl = gpu.context().texture_cube((a.shape[2], a.shape[1]), a.shape[3], data,
+        from .envmap import cube_faces
+        a = cube_faces(faces)
+        data = _texels(a, precision)
+        self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes
+        self.gl = gpu.context().texture_cube((a.shape[2], a.shape[1]), a.shape[3], data.tobytes(),
                                              dtype=_DTYPES[precision])
 
     def release(self):
@@ -292,8 +286,8 @@ def run(p: Pass) -> None:
     prog = program(p.pipeline)
     flags = (moderngl.DEPTH_TEST if p.depth_test else 0) | (moderngl.BLEND if p.blend else 0)
     units = []
-    cube_seamless = {desc.seamless for b in p.textures.values() if isinstance(b, tuple)
-                     and isinstance(b[0], CubeTexture) for desc in [b[1]]}
+    cube_seamless = {b[1].seamless for b in p.textures.values()
+                     if isinstance(b, tuple) and isinstance(b[0], CubeTexture)}
     if len(cube_seamless) > 1:
         raise ValueError("the cube maps of one pass must agree on Sampler.seamless: GL has one "
                          "GL_TEXTURE_CUBE_MAP_SEAMLESS switch per context")

@@ -108,11 +108,6 @@ def test_real_hdri_builds_finite_maps(shared_data):
         assert np.isfinite(m).all() and m.min() >= 0 and m.max() <= img.max() * (1 + 1e-6)
 
 
-def test_nbytes():
-    assert M.nbytes("cube", 16) == 6 * 16 * 16 * 3 * 4
-    assert M.nbytes("paraboloid", 8, "uint8") == 2 * 8 * 8 * 3
-
-
 # --- cube maps on the GPU -------------------------------------------------------------------------
 
 CUBE_FRAG = """uniform samplerCube u_cube; uniform sampler2D u_dirs; out vec4 frag_color;
