@@ -7,7 +7,6 @@ step), so lookups are compared to 1 % of the local texel contrast plus 1e-3 rela
 """
 from __future__ import annotations
 
-import copy
 
 import numpy as np
 import pytest
@@ -22,12 +21,7 @@ MOD = LESSON.module()
 PIXEL = [n for n in LESSON.scenes if LESSON.scene(n).render.get("path", "pixel") == "pixel"]
 
 
-def variant(name, **sections):
-    sc = copy.deepcopy(LESSON.scene(name))
-    for section, values in sections.items():
-        target = sc.extra.setdefault("map", {}) if section == "map" else getattr(sc, section)
-        target.update(values)
-    return sc
+variant = MOD.variant
 
 
 def bilinear(img, s, t):
@@ -224,11 +218,9 @@ def test_8_bit_maps_clamp_the_sun(ctx):
 def test_scenes_build_only_what_they_use(ctx):
     """Model only what a scene needs: one map of the scene's kind, one pass (two for the 1999
     paraboloid), and scenes that share a map share one build."""
-    from playground.checker import Context
-    from playground.sandbox import StudentRun
     for name in LESSON.scenes:
         sc = LESSON.scene(name)
-        c = Context(LESSON, LESSON.solution_dir, StudentRun(outputs={MOD.map_key(sc): MOD.truth(sc)}), [])
+        c = MOD.context_with(sc)
         MOD.render(sc, c)
         st = c.stats[name]
         kind = MOD.map_spec(sc)["kind"]
@@ -241,19 +233,11 @@ def test_scenes_build_only_what_they_use(ctx):
     assert len(set(keys)) == 3                  # three builds for the eight scenes
 
 
-def _load(name):
-    import importlib.util
-    spec = importlib.util.spec_from_file_location(f"envmaps_{name}", LESSON.path / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_bench_quick_run_and_its_claims(ctx, tmp_path):
     """`playground bench envmaps --quick`: finite frames, every kind at two equal texel budgets,
     and the error against the exact mirror falls as the budget grows."""
     import csv
-    bench = _load("bench")
+    bench = LESSON.module("bench")
     assert bench.main(tmp_path, quick=True) == 0
     with open(tmp_path / "envmaps_speed_error.csv") as f:
         rows = [{k: (v if k in ("kind", "path") else float(v)) for k, v in r.items()}
@@ -268,5 +252,5 @@ def test_bench_quick_run_and_its_claims(ctx, tmp_path):
 
 
 def test_figures_are_written(ctx, tmp_path):
-    paths = _load("figures").main(tmp_path)
+    paths = LESSON.module("figures").main(tmp_path)
     assert len(paths) == 4 and all(p.stat().st_size > 10_000 for p in paths)

@@ -11,7 +11,6 @@
 """
 from __future__ import annotations
 
-import copy
 import csv
 import shutil
 import time
@@ -22,8 +21,6 @@ import numpy as np
 from playground import camera as cam
 from playground import envmap, gpu, lessons, mapbuild, render
 from playground.bench import frame_ms, pyrender_frame_ms
-from playground.checker import Context
-from playground.sandbox import StudentRun
 
 HERE = Path(__file__).resolve().parent
 KINDS = ("sphere", "cube", "paraboloid")
@@ -72,11 +69,10 @@ def _heatmaps(path: Path, res: int = 64):
 
 
 def _scene(kind, res, path="pixel", size=512):
-    base = lessons.get("envmaps").scene(f"mirror_{'sphere_map' if kind == 'sphere' else kind}")
-    sc = copy.deepcopy(base)
+    mod = lessons.get("envmaps").module()
+    sc = mod.variant(f"mirror_{'sphere_map' if kind == 'sphere' else kind}",
+                     map={"kind": kind, "res": int(res)}, render={"path": path})
     sc.width = sc.height = size
-    sc.extra["map"] = dict(sc.extra["map"], kind=kind, res=int(res))
-    sc.render = dict(sc.render, path=path)
     return sc
 
 
@@ -96,7 +92,7 @@ def _measure(mod, lesson, sc, exact, band, repeats) -> dict:
     m = mapbuild.build(spec["kind"], mod.env_function(spec), int(spec["res"]),
                        int(spec["samples"]), eye_to_world=mod.eye_to_world(sc))
     build_s = time.perf_counter() - t
-    c = Context(lesson, lesson.solution_dir, StudentRun(outputs={mod.map_key(sc): m}), [])
+    c = mod.context_with(sc, m)
     passes, target, resources = mod.build(sc, c)
     try:
         ms = frame_ms(passes, repeats)

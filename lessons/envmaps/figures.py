@@ -5,7 +5,6 @@ the exact mirror (the environment at the exact per-pixel reflection vector), wit
 """
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 
 import numpy as np
@@ -23,14 +22,6 @@ def _rel_error(img, exact):
     cov = exact[..., 3] > 0
     e = np.abs(img[..., :3] - exact[..., :3]).max(-1) / (exact[..., :3].max(-1) + 0.05)
     return np.where(cov, e, np.nan)
-
-
-def _variant(lesson, name, **sections):
-    sc = copy.deepcopy(lesson.scene(name))
-    for section, values in sections.items():
-        target = sc.extra.setdefault("map", {}) if section == "map" else getattr(sc, section)
-        target.update(values)
-    return sc
 
 
 def _grid(path: Path, panels, titles, errors=None, cols=None):
@@ -75,10 +66,10 @@ def main(out: Path) -> list[Path]:
     # 2. view independence: the paraboloid map on two spheres under a rotated view, against a
     #    sphere map made for the original view, used the 1999 way (texgen in the current eye space)
     two = lesson.scene("two_spheres_rotated")
-    stale = _variant(lesson, "two_spheres_rotated", map={"kind": "sphere", "res": 96,
+    stale = mod.variant("two_spheres_rotated", map={"kind": "sphere", "res": 96,
                                                          "view": lesson.scene("mirror_sphere_map").camera},
                      render={"path": "vertex"})
-    fresh = _variant(lesson, "two_spheres_rotated", map={"kind": "sphere", "res": 96},
+    fresh = mod.variant("two_spheres_rotated", map={"kind": "sphere", "res": 96},
                      render={"path": "vertex"})
     ex2 = mod.exact(two)
     panels = [mod.render_with(two), mod.render_with(stale), mod.render_with(fresh), ex2]
@@ -91,7 +82,7 @@ def main(out: Path) -> list[Path]:
     seam = lesson.scene("paraboloid_seam")
     edge = lesson.scene("cube_edge")
     panels = [mod.render_with(seam, mod.truth(seam, guard=False)), mod.render_with(seam),
-              mod.exact(seam), mod.render_with(_variant(lesson, "cube_edge", map={"seamless": False})),
+              mod.exact(seam), mod.render_with(mod.variant("cube_edge", map={"seamless": False})),
               mod.render_with(edge), mod.exact(edge)]
     written.append(_grid(out / "fig_seams.png", panels,
                          ["paraboloid rim, no guard band", "… with guard band", "exact",
@@ -99,7 +90,7 @@ def main(out: Path) -> list[Path]:
 
     # 4. per pixel against the 1999 pipeline (texgen + texture matrix, two blended passes)
     tm = lesson.scene("paraboloid_texmatrix")
-    px = _variant(lesson, "paraboloid_texmatrix", render={"path": "pixel"})
+    px = mod.variant("paraboloid_texmatrix", render={"path": "pixel"})
     ex4 = mod.exact(tm)
     panels = [mod.render_with(tm), mod.render_with(px), ex4]
     written.append(_grid(out / "fig_texture_matrix.png", panels,

@@ -10,6 +10,7 @@ and ``environment`` ("default" or a lat-long file).
 """
 from __future__ import annotations
 
+import copy
 import functools
 import re
 from pathlib import Path
@@ -371,24 +372,25 @@ def _shader_messages(ctx) -> list[str]:
     return msgs
 
 
-def prepare() -> None:
-    """The reference maps of every scene (numpy only, cached): the grader's zygote calls this once
-    before it forks, a single check while the student's child process works."""
+def prepare(mistakes: bool = True) -> None:
+    """The reference maps of every scene (numpy only, cached), and with ``mistakes`` the variants
+    the mistake models rebuild, so that a wrong map costs no build either. The grader's zygote
+    calls this once before it forks; a single check builds the reference maps only, while the
+    student's child process works (the variants only if a map turns out wrong)."""
     from playground import lessons
     lesson = lessons.get("envmaps")
     for name in lesson.scenes:
         sc = lesson.scene(name)
         truth(sc)
-        # and the variants the mistake models rebuild, so a wrong map costs no build either
         kind = map_spec(sc)["kind"]
         variants = [{"samples": 1}] + ([{"guard": False}] if kind == "paraboloid" else []) + \
             ([{"e2w": np.eye(3)}, {"e2w": eye_to_world(sc).T}] if kind == "sphere" else [])
-        for variant in variants:
-            truth(sc, **variant)
+        for v in variants if mistakes else []:
+            truth(sc, **v)
 
 
 def early_checks(ctx) -> list[Check]:
-    prepare()
+    prepare(mistakes=False)
     return [numeric_check("lookup", messages(_shader_messages, ctx, shader="lookup.frag"),
                           ctx.lesson.points.get("lookup", 3), kind="shader")]
 
@@ -415,10 +417,13 @@ def _pixel_pipeline(ctx, kind) -> Pipeline:
                      Source.file(HERE / "shaders" / "pixel_main.frag")))
 
 
+@functools.lru_cache(maxsize=8)
 def disk_alpha(res, samples) -> np.ndarray:
     """Per texel, the fraction of its sub-samples inside the paraboloid's disk (the alpha the 1999
-    passes blend the two halves with)."""
-    return mapbuild.sample_dirs("paraboloid", res, samples, guard=False)[1][0].mean(-1)
+    passes blend the two halves with); cached, read-only."""
+    a = mapbuild.sample_dirs("paraboloid", res, samples, guard=False)[1][0].mean(-1)
+    a.setflags(write=False)
+    return a
 
 
 def paraboloid_matrix(half, map_from_eye) -> np.ndarray:
@@ -532,12 +537,28 @@ def exact(scene, env=None) -> np.ndarray:
     return out
 
 
-def render_with(scene, m=None, submission=None) -> np.ndarray:
-    """Render a scene with map ``m`` (default: the reference build) and a submission's shader
-    (default: the solution's), with no student process: for the benchmark, figures and tests."""
+def variant(name, **sections):
+    """A copy of lesson scene ``name`` with tables updated: ``map={...}`` updates its [map],
+    any other keyword the scene attribute of that name (camera, mesh, render …)."""
+    from playground import lessons
+    sc = copy.deepcopy(lessons.get("envmaps").scene(name))
+    for section, values in sections.items():
+        target = sc.extra.setdefault("map", {}) if section == "map" else getattr(sc, section)
+        target.update(values)
+    return sc
+
+
+def context_with(scene, m=None, submission=None):
+    """A Context as if a submission (default: the solution) had returned map ``m`` (default: the
+    reference build) for the scene, with no student process: for the benchmark, figures, tests."""
     from playground import lessons
     from playground.checker import Context
     from playground.sandbox import StudentRun
     lesson = lessons.get("envmaps")
     run_ = StudentRun(outputs={map_key(scene): truth(scene) if m is None else m})
-    return render(scene, Context(lesson, Path(submission or lesson.solution_dir), run_, []))
+    return Context(lesson, Path(submission or lesson.solution_dir), run_, [])
+
+
+def render_with(scene, m=None, submission=None) -> np.ndarray:
+    """Render a scene through :func:`context_with`."""
+    return render(scene, context_with(scene, m, submission))
