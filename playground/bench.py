@@ -30,6 +30,17 @@ def frame_ms(passes, repeats: int) -> float:
     return statistics.median(times)
 
 
+def timed_run(built, repeats: int):
+    """(median ms, float image) of what a lesson's ``build`` returned — (passes, target,
+    resources) — run ``repeats`` times after a warm-up; the resources are released."""
+    passes, target, resources = built
+    try:
+        return frame_ms(passes, repeats), target.read_float()
+    finally:
+        for obj in resources:
+            obj.release()
+
+
 _PYRENDER: dict = {}
 
 

@@ -75,6 +75,19 @@ def aux_buffer(scene, s: SceneSetup | None = None) -> np.ndarray:
         target.release()
 
 
+def run_passes(built) -> np.ndarray:
+    """Run what a lesson's ``build`` returned — (passes, target, resources) — in order, read the
+    target back as float and release the resources, whatever happens."""
+    passes, target, resources = built
+    try:
+        for p in passes:
+            run(p)
+        return target.read_float()
+    finally:
+        for obj in resources:
+            obj.release()
+
+
 def fullscreen_quad() -> Geometry:
     """Geometry for a pass over the whole target, drawn with FULLSCREEN_VERT."""
     return gpu_geometry(_QUAD)

@@ -20,7 +20,7 @@ import numpy as np
 
 from playground import camera as cam
 from playground import envmap, gpu, lessons, mapbuild, render
-from playground.bench import frame_ms, pyrender_frame_ms
+from playground.bench import pyrender_frame_ms, timed_run
 
 HERE = Path(__file__).resolve().parent
 KINDS = ("sphere", "cube", "paraboloid")
@@ -93,13 +93,7 @@ def _measure(mod, lesson, sc, exact, band, repeats) -> dict:
                        int(spec["samples"]), eye_to_world=mod.eye_to_world(sc))
     build_s = time.perf_counter() - t
     c = mod.context_with(sc, m)
-    passes, target, resources = mod.build(sc, c)
-    try:
-        ms = frame_ms(passes, repeats)
-        img = target.read_float()
-    finally:
-        for obj in resources:
-            obj.release()
+    ms, img = timed_run(mod.build(sc, c), repeats)
     cov = exact[..., 3] > 0
     keep = cov & (exact[..., :3].max(-1) < 5)             # the sun's few pixels aside
     rel = np.abs(img[..., :3] - exact[..., :3]).max(-1) / (exact[..., :3].max(-1) + 0.05)

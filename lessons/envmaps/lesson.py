@@ -512,16 +512,9 @@ def build(scene, ctx):
 
 
 def render(scene, ctx) -> np.ndarray:
-    passes, target, resources = build(scene, ctx)
-    try:
-        for p in passes:
-            run(p)
-        img = target.read_float()
-        img[..., 3] = (img[..., 3] > 0).astype(np.float32)    # coverage (blended passes add alpha)
-        return img
-    finally:
-        for obj in resources:
-            obj.release()
+    img = rnd.run_passes(build(scene, ctx))
+    img[..., 3] = (img[..., 3] > 0).astype(np.float32)        # coverage (blended passes add alpha)
+    return img
 
 
 def exact(scene, env=None) -> np.ndarray:

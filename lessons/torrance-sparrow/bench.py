@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from playground import brdf, gpu, lessons, render, scene as scene_mod
-from playground.bench import frame_ms, pyrender_frame_ms
+from playground.bench import pyrender_frame_ms, timed_run
 from playground.checker import Context
 from playground.passes import Source
 from playground.sandbox import StudentRun
@@ -76,13 +76,7 @@ def reference(sc) -> np.ndarray:
 
 def _measure(lesson, mod, sol, sc, ref, grazing, repeats, glsl_file=None) -> dict:
     ctx = _BenchContext(lesson, _outputs(sol, mod, sc), glsl_file)
-    passes, target, resources = mod.build(sc, ctx)
-    try:
-        ms = frame_ms(passes, repeats)
-        img = target.read_float()
-    finally:
-        for r in resources:
-            r.release()
+    ms, img = timed_run(mod.build(sc, ctx), repeats)
     cov = ref[..., 3] > 0
     err = np.abs(img[..., :3] - ref[..., :3]).max(axis=2)
     band = cov & grazing

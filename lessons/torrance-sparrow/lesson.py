@@ -398,14 +398,7 @@ def build(scene, ctx):
 
 
 def render(scene, ctx) -> np.ndarray:
-    passes, target, resources = build(scene, ctx)
-    try:
-        for p in passes:
-            run(p)
-        return target.read_float()
-    finally:
-        for obj in resources:
-            obj.release()
+    return rnd.run_passes(build(scene, ctx))
 
 
 def _fixed_passes(scene, ctx, s, base, tex1, tex2, shape1, shape2, scale, target, mat, path):
