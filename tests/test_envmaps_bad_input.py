@@ -159,3 +159,10 @@ def test_changed_signature_is_named_not_the_lessons_glsl(sub):
             assert "paraboloid_st" in messages(v, f"image: {name}")
         else:
             assert passed(v, f"image: {name}"), name
+
+
+def test_in_qualifiers_keep_the_signature(sub):
+    """`in` parameter qualifiers are the same signature: the check does not refuse them."""
+    edit(sub / "lookup.frag", "vec3 reflect_dir(vec3 n, vec3 v)", "vec3 reflect_dir(in vec3 n, in vec3 v)")
+    v = lesson_helpers.checker.check(LESSON, sub, with_flip=False)
+    assert v.passed, [(c.name, c.messages) for c in v.checks if not c.passed]

@@ -303,8 +303,8 @@ def student_glsl(ctx, names=tuple(SIGNATURES)) -> Source:
     code = re.sub(r"//[^\n]*|/\*.*?\*/", " ", src.text, flags=re.S)
     for name in names:
         ret, args = SIGNATURES[name]
-        params = r"\s*,\s*".join(r"vec3\s+\w+" for _ in args.split(","))
-        if not re.search(rf"\b{ret}\s+{name}\s*\(\s*(in\s+)?{params}\s*\)", code):
+        params = r"\s*,\s*".join(rf"(?:in\s+)?{a.split()[0]}\s+\w+" for a in args.split(","))
+        if not re.search(rf"\b{ret}\s+{name}\s*\(\s*{params}\s*\)", code):
             found = re.search(rf"\b(\w+)\s+{name}\s*\(([^)]*)\)", code)
             yours = f"yours is `{found[1]} {name}({found[2].strip()})`" if found else \
                 "it is not there"
