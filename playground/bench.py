@@ -8,14 +8,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import lessons
+from .checking import lessons
 
 
 def frame_ms(passes, repeats: int) -> float:
     """Median milliseconds to run ``passes`` once, with glFinish, after one warm-up run (which
     compiles, uploads and draws once)."""
-    from . import gpu
-    from .passes import run
+    from .engine import gpu
+    from .engine.passes import run
     ctx = gpu.context()
     for p in passes:
         run(p)
@@ -55,8 +55,8 @@ def pyrender_frame_ms(sc, repeats: int) -> float | None:
         import pyrender
     except ImportError:
         return None
-    from . import gpu, render
-    from .camera import look_at
+    from .engine import gpu, render
+    from .engine.camera import look_at
     s = render.setup(sc)
     scn = pyrender.Scene(ambient_light=[0.02, 0.02, 0.02])
     scn.add(pyrender.Mesh.from_trimesh(s.mesh.to_trimesh(), smooth=True))
@@ -98,7 +98,7 @@ def check_latency(runs: int = 7, lesson_id: str = "phong-table") -> int:
                 print(r.stdout + r.stderr)
                 print("bench: the solution did not pass; timing is meaningless")
                 return 1
-    from . import gpu
+    from .engine import gpu
     med = statistics.median(times)
     print(f"cold `playground check {lesson.id} <solution>` on {gpu.info()['renderer']}: "
           f"median {med:.3f} s over {runs} runs (min {min(times):.3f}, max {max(times):.3f}); "
@@ -110,7 +110,7 @@ def lesson_bench(lesson, out, quick: bool = False, figures: bool = False) -> int
     """A lesson's own benchmark: ``lessons/<id>/bench.py`` with ``main(out, quick, figures)``."""
     mod = lesson.module("bench")
     if mod is None:
-        from .lessons import LessonError
+        from .checking.lessons import LessonError
         raise LessonError(f"lesson {lesson.id} has no benchmark ({lesson.path / 'bench.py'} does "
                           "not exist)")
     return mod.main(out, quick, figures)
@@ -127,7 +127,7 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
     """Grade a synthetic class (correct, wrong and hostile submissions for every lesson) and
     report full submissions per second and per-check latency."""
     import shutil
-    from .grade import grade
+    from .grading.grade import grade
     chosen = lessons.all_lessons()
     wrong = {l.id: sorted(p for p in (lessons.REPO / "tests" / "submissions" / l.id).iterdir()
                           if p.is_dir()) if (lessons.REPO / "tests" / "submissions" / l.id).is_dir()

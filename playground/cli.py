@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from . import lessons
+from .checking import lessons
 
 OUT = Path("out")
 
@@ -41,11 +41,11 @@ def print_verdict(v, out_dir) -> None:
 
 
 def cmd_check(a) -> int:
-    from . import sandbox
+    from .checking import sandbox
     lesson = lessons.get(a.lesson)
     # the student's child process first: it then runs while this one imports and sets up GL
     started = sandbox.start_for(lesson, Path(a.submission))
-    from .checker import check
+    from .checking.checker import check
     out_dir = None if a.no_images else Path(a.output or OUT / "check" / lesson.id)
     v = check(lesson, Path(a.submission), out_dir, with_flip=not a.no_flip, started=started)
     if a.json:
@@ -53,7 +53,7 @@ def cmd_check(a) -> int:
     else:
         print_verdict(v, out_dir)
     if a.term and out_dir:
-        from .images import read, show_in_terminal
+        from .engine.images import read, show_in_terminal
         for c in v.checks:
             if "compare" in c.images:
                 print(c.name)
@@ -62,7 +62,7 @@ def cmd_check(a) -> int:
 
 
 def cmd_check_all(a) -> int:
-    from .checker import check
+    from .checking.checker import check
     rows, ok = [], True
     for lesson in lessons.all_lessons():
         v = check(lesson, lesson.solution_dir, OUT / "check-all" / lesson.id)
@@ -89,15 +89,15 @@ def cmd_list(a) -> int:
 
 
 def cmd_render(a) -> int:
-    from . import images, scene
-    from .checker import render_submission
+    from .engine import images, scene
+    from .checking.submission import render_submission
     sc = scene.load(a.scene)
     lesson = lessons.get(sc.technique)
     if a.env:
         if "map" not in sc.extra:
             raise UsageError(f"--env: {a.scene} has no [map] table, so it looks up no "
                              "environment (scenes of the envmaps lesson do)")
-        from .environment import load_latlong
+        from .engine.images import load_latlong
         load_latlong(a.env)          # a clear error here, before any student code runs
         sc.extra["map"]["environment"] = str(Path(a.env).resolve())
     img = render_submission(lesson, Path(a.submission) if a.submission else lesson.solution_dir,
@@ -110,8 +110,8 @@ def cmd_render(a) -> int:
 
 
 def cmd_figures(a) -> int:
-    from . import images, scene
-    from .checker import render_submission
+    from .engine import images, scene
+    from .checking.submission import render_submission
     for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
         scenes = [scene.load(lesson.path / "figures" / f"{n}.toml")
                   for n in lesson.meta.get("figures", [])]
@@ -124,7 +124,7 @@ def cmd_figures(a) -> int:
 
 
 def cmd_refs(a) -> int:
-    from . import references
+    from .checking import references
     for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
         for name, what in references.make(lesson, a.only_missing, a.only_failed):
             print(f"{lesson.id}/{name}: {what}")
@@ -132,7 +132,7 @@ def cmd_refs(a) -> int:
 
 
 def cmd_export(a) -> int:
-    from .export import export_student
+    from .grading.export import export_student
     dest = export_student(Path(a.dir))
     print(f"student pack written to {dest} (no solution/ folders); students run "
           f"`pip install -e {dest}` and `playground check LESSON MY_DIR`")
@@ -140,7 +140,7 @@ def cmd_export(a) -> int:
 
 
 def cmd_grade(a) -> int:
-    from .grade import grade
+    from .grading.grade import grade
     verdicts = grade(Path(a.submissions), Path(a.output), a.lessons, a.jobs, a.timeout)
     students = sorted({v["student"] for v in verdicts})
     print(f"graded {len(students)} students × {len({v['lesson'] for v in verdicts})} lessons: "
@@ -150,7 +150,7 @@ def cmd_grade(a) -> int:
 
 
 def cmd_bundle(a) -> int:
-    from .autograder import build
+    from .grading.autograder import build
     out = build(Path(a.output), a.lessons)
     print(f"wrote {out}: upload it as the Gradescope autograder (setup.sh, run_autograder, the "
           "checker and the reference images; no solutions)")
@@ -158,7 +158,7 @@ def cmd_bundle(a) -> int:
 
 
 def cmd_doctor(a) -> int:
-    from . import gpu
+    from .engine import gpu
     try:
         info = gpu.info()
     except gpu.GPUError as exc:
@@ -166,7 +166,7 @@ def cmd_doctor(a) -> int:
         return 1
     for k, v in info.items():
         print(f"{k:18} {v}")
-    from .passes import Target
+    from .engine.passes import Target
     t = Target(4, 4)
     t.fbo.clear(0.25, 0.5, 2.0, 1.0)
     px = t.read()
@@ -258,21 +258,22 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .checker import StudentError
-    from .export import ExportError
-    from .gpu import GPUError
-    from .grade import GradeError
-    from .images import ImageError
-    from .passes import ShaderError
-    from .scene import SceneError
+    from .checking.submission import StudentError
+    from .grading.export import ExportError
+    from .engine.gpu import GPUError
+    from .grading.grade import GradeError
+    from .engine.images import ImageError
+    from .optics.environment import EnvironmentMapError
+    from .engine.passes import ShaderError
+    from .engine.scene import SceneError
     a = parser().parse_args(argv)
     try:
         return a.fn(a)
     except (StudentError, ShaderError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    except (lessons.LessonError, SceneError, ImageError, GPUError, UsageError, ExportError,
-            GradeError, OSError) as exc:
+    except (lessons.LessonError, SceneError, ImageError, EnvironmentMapError, GPUError, UsageError,
+            ExportError, GradeError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 - a bug of ours: one paragraph, not a traceback

@@ -9,7 +9,7 @@ SHARED = REPO.parent / "shared" / "data"
 
 @pytest.fixture(scope="session")
 def ctx():
-    from playground import gpu
+    from playground.engine import gpu
     return gpu.context()
 
 

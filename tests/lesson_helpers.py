@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from playground import checker
+from playground.checking import checker, submission
 
 
 # --- verdicts and checks ------------------------------------------------------------------------
@@ -31,7 +31,7 @@ class Verdicts:
         return self._cache[folder]
 
 
-def get(v: checker.Verdict, name: str) -> checker.Check:
+def get(v: checker.Verdict, name: str) -> submission.Check:
     found = [c for c in v.checks if c.name == name]
     assert found, f"no check {name!r} in {[c.name for c in v.checks]}"
     return found[0]

@@ -9,7 +9,8 @@ import zipfile
 
 import pytest
 
-from playground import autograder, lessons
+from playground.grading import autograder
+from playground.checking import lessons
 
 LESSON = lessons.get("phong-table")
 SUBMISSIONS = lessons.REPO / "tests" / "submissions" / "phong-table"
@@ -72,7 +73,7 @@ def test_visibility_and_numbers_come_from_lesson_metadata():
     kind ("image" for all image checks); unknown values fall back to visible."""
     from types import SimpleNamespace
 
-    from playground.gradeoutput import gradescope
+    from playground.grading.gradeoutput import gradescope
     lesson = SimpleNamespace(id="x", order=3, meta={"visibility": {
         "table": "hidden", "image": "after_due_date", "shader": "nonsense"}})
     checks = [{"name": n, "passed": p, "score": s, "max_score": 1.0, "messages": [], "status": st}

@@ -18,7 +18,7 @@ import pytest
 import lesson_helpers
 from lesson_helpers import (copy_solution, edit, glsl_files_named, messages, passed,
                             pixel_path_scenes)
-from playground import checker, lessons
+from playground.checking import checker, lessons
 
 LESSON = lessons.get("phong-table")
 REPO = Path(__file__).resolve().parent.parent

@@ -1,9 +1,9 @@
-"""playground.brdf against closed forms, textbook values and numerical quadrature (scipy)."""
+"""playground.optics.brdf against closed forms, textbook values and numerical quadrature (scipy)."""
 import numpy as np
 import pytest
 from scipy import integrate
 
-from playground import brdf
+from playground.optics import brdf
 
 RNG = np.random.default_rng(42)
 

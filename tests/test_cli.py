@@ -6,7 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from playground import images, lessons
+from playground.engine import images
+from playground.checking import lessons
 
 SOLUTION = lessons.get("phong-table").solution_dir
 SCENE = lessons.get("phong-table").path / "scenes" / "torus_phong_n5.toml"
@@ -84,7 +85,7 @@ def test_export_student_pack_has_no_solutions(tmp_path):
     assert r.returncode == 0, r.stderr
     assert (dest / "lessons" / "phong-table" / "starter" / "phong.py").is_file()
     assert (dest / "lessons" / "phong-table" / "reference" / "torus_phong_n5.exr").is_file()
-    assert (dest / "playground" / "checker.py").is_file() and (dest / "glsl_fixed").is_dir()
+    assert (dest / "playground" / "checking" / "checker.py").is_file() and (dest / "glsl_fixed").is_dir()
     assert not list(dest.rglob("solution")) and not (dest / "tests").exists()
     # the pack checks a submission on its own
     r = subprocess.run([sys.executable, "-m", "playground", "check", "phong-table",

@@ -1,8 +1,8 @@
 """The image comparison: idiff-style thresholds, the neighbourhood tolerance, and the hints."""
 import numpy as np
 
-from playground.compare import compare, neighbourhood_error
-from playground.lessons import DEFAULT_TOLERANCE as TOL
+from playground.checking.compare import compare, neighbourhood_error
+from playground.checking.lessons import DEFAULT_TOLERANCE as TOL
 
 
 def disc(h=64, w=64, r=20, cx=32.0, cy=32.0, value=0.6):

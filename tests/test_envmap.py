@@ -1,4 +1,4 @@
-"""Environment-map parametrisations (playground.envmap) and environments (playground.environment):
+"""Environment-map parametrisations (playground.optics.envmap) and environments (playground.optics.environment):
 round trips, hard cases, exact texel solid angles, the sampling limits, GL's own cube-map lookup,
 the procedural default environment and lat-long files.
 
@@ -9,9 +9,9 @@ agree with adaptive quadrature to 1e-10 relative.
 import numpy as np
 import pytest
 
-from playground import envmap as E
-from playground import environment as V
-from playground import images
+from playground.optics import envmap as E
+from playground.optics import environment as V
+from playground.engine import images
 
 RNG = np.random.default_rng(1999)
 DIRS = RNG.normal(size=(4000, 3))
@@ -352,7 +352,7 @@ void main() {
 
 
 class _Bound:
-    """What playground.passes.run needs of a texture (``.gl``), for a moderngl cube texture."""
+    """What playground.engine.passes.run needs of a texture (``.gl``), for a moderngl cube texture."""
     def __init__(self, gl):
         self.gl = gl
 
@@ -360,8 +360,8 @@ class _Bound:
 def test_cube_faces_match_gl_sampling(ctx):
     """A cube map whose texels hold (face, column, row), read with NEAREST by GL for 3000
     directions: GL's face and texel are those cube_map_coords and cube_faces_to_gl predict."""
-    from playground import geometry, render
-    from playground.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
+    from playground.engine import geometry, render
+    from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
     res = 16
     faces = np.zeros((6, res, res, 4))
     faces[..., 0] = np.arange(6)[:, None, None]
@@ -453,7 +453,7 @@ def test_load_real_latlong(shared_data, name):
     path = shared_data / name
     if not path.is_file():
         pytest.skip(f"{name} is not in ../shared/data")
-    img = V.load_latlong(path)
+    img = images.load_latlong(path)
     assert img.shape == (512, 1024, 3) and img.dtype == np.float32
     assert np.isfinite(img).all() and img.min() >= 0
     assert img.max() == pytest.approx(REAL[name], rel=1e-3)
@@ -466,31 +466,31 @@ def test_load_real_latlong(shared_data, name):
 def test_load_latlong_errors(tmp_path):
     ok = np.full((8, 16, 3), 0.5, np.float32)
     with pytest.raises(V.EnvironmentMapError, match=r"square\.exr.*twice as wide.*16×16"):
-        V.load_latlong(images.write(tmp_path / "square.exr", np.ones((16, 16, 3)), half=False))
+        images.load_latlong(images.write(tmp_path / "square.exr", np.ones((16, 16, 3)), half=False))
     nan = ok.copy()
     nan[3, 5, 1] = np.nan
     with pytest.raises(V.EnvironmentMapError,
                        match=r"nan\.exr: 1 texel.*NaN or Inf.*row 3, column 5.*--fixnan"):
-        V.load_latlong(images.write(tmp_path / "nan.exr", nan, half=False))
+        images.load_latlong(images.write(tmp_path / "nan.exr", nan, half=False))
     neg = ok.copy()
     neg[6, 2, 0] = -0.25
     with pytest.raises(V.EnvironmentMapError,
                        match=r"neg\.exr: 1 texel.*negative.*-0\.25.*row 6, column 2"):
-        V.load_latlong(images.write(tmp_path / "neg.exr", neg, half=False))
+        images.load_latlong(images.write(tmp_path / "neg.exr", neg, half=False))
     dark = np.zeros((8, 16, 3), np.float32)
     dark[1, 1, 2] = -0.01                      # in a black area even −0.01 is not noise
     with pytest.raises(V.EnvironmentMapError, match="negative"):
-        V.load_latlong(images.write(tmp_path / "dark.exr", dark, half=False))
+        images.load_latlong(images.write(tmp_path / "dark.exr", dark, half=False))
     noisy = ok.copy()
     noisy[2, 3, 2], noisy[4, 4, 0] = -5e-4, -0.008     # within 1e-3, and within 2 % of 0.5
-    out = V.load_latlong(images.write(tmp_path / "noisy.exr", noisy, half=False))
+    out = images.load_latlong(images.write(tmp_path / "noisy.exr", noisy, half=False))
     assert out.min() == 0.0 and out[2, 3, 2] == 0.0 and out[4, 4, 0] == 0.0
     garbage = tmp_path / "garbage.hdr"
     garbage.write_bytes(b"#?RADIANCE\nthis is not an image\n" * 5)
     with pytest.raises(images.ImageError, match="garbage.hdr"):
-        V.load_latlong(garbage)
+        images.load_latlong(garbage)
     with pytest.raises(images.ImageError, match="no such image file"):
-        V.load_latlong(tmp_path / "missing.exr")
+        images.load_latlong(tmp_path / "missing.exr")
 
 
 def test_sample_latlong_centres_seam_and_poles():

@@ -14,15 +14,16 @@ import pytest
 
 import lesson_helpers
 from lesson_helpers import copy_solution, edit, glsl_files_named, messages, passed
-from playground import images, lessons
+from playground.engine import images
+from playground.checking import lessons
 
 LESSON = lessons.get("envmaps")
-MOD = LESSON.module()
+CALLS = LESSON.module("calls")
 MAPS = ("sphere_map", "cube_map", "paraboloid_map")
 
 
 def scenes_of(kind):
-    return [n for n in LESSON.scenes if MOD.map_spec(LESSON.scene(n))["kind"] == kind]
+    return [n for n in LESSON.scenes if CALLS.map_spec(LESSON.scene(n))["kind"] == kind]
 
 
 @pytest.fixture
@@ -155,7 +156,7 @@ def test_changed_signature_is_named_not_the_lessons_glsl(sub):
     assert "probe_main" not in msg
     for name in LESSON.scenes:
         sc = LESSON.scene(name)
-        if MOD.map_spec(sc)["kind"] == "paraboloid" and sc.render["path"] == "pixel":
+        if CALLS.map_spec(sc)["kind"] == "paraboloid" and sc.render["path"] == "pixel":
             assert "paraboloid_st" in messages(v, f"image: {name}")
         else:
             assert passed(v, f"image: {name}"), name

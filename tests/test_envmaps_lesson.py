@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from lesson_helpers import Verdicts, get, submission_tests
-from playground import lessons
+from playground.checking import lessons
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions" / "envmaps"
 LESSON = lessons.get("envmaps")
@@ -64,11 +64,11 @@ def test_wrong_maps_fail_the_scenes_that_use_them():
     """Every scene whose map a wrong builder makes fails its image check; the others pass."""
     kinds = {"maps_back_mirrored": "paraboloid", "maps_cube_face_order": "cube",
              "maps_cube_upside_down": "cube", "maps_sphere_world_view": "sphere"}
-    mod = LESSON.module()
+    calls = LESSON.module("calls")
     for name, kind in kinds.items():
         v = verdict(SUBMISSIONS / name)
         for scene in LESSON.scenes:
-            uses = mod.map_spec(LESSON.scene(scene))["kind"] == kind
+            uses = calls.map_spec(LESSON.scene(scene))["kind"] == kind
             assert get(v, f"image: {scene}").passed != uses, (name, scene)
 
 

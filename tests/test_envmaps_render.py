@@ -11,17 +11,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from playground import camera as cam
-from playground import envmap as E
-from playground import environment as V
-from playground import lessons, mapbuild, render
+from playground.engine import camera as cam
+from playground.optics import envmap as E
+from playground.optics import environment as V
+from playground.checking import lessons
+from playground.optics import mapbuild
+from playground.engine import render
 
 LESSON = lessons.get("envmaps")
-MOD = LESSON.module()
+CALLS = LESSON.module("calls")
+TRUTH = LESSON.module("truth")
+PASSES = LESSON.module("passes")
 PIXEL = [n for n in LESSON.scenes if LESSON.scene(n).render.get("path", "pixel") == "pixel"]
 
 
-variant = MOD.variant
+variant = PASSES.variant
 
 
 def bilinear(img, s, t):
@@ -51,9 +55,9 @@ def model(scene, g):
     reflection vector, bilinearly, in float64 (cube: and the distance to the face edges)."""
     cov = g["coverage"]
     r = E.reflect(g["view"][cov], cam.normalize(g["normal"][cov]))
-    r = r @ MOD.eye_to_world(scene)                         # into the map's frame
-    m = MOD.truth(scene).astype(np.float64)
-    kind = MOD.map_spec(scene)["kind"]
+    r = r @ CALLS.eye_to_world(scene)                       # into the map's frame
+    m = TRUTH.truth(scene).astype(np.float64)
+    kind = CALLS.map_spec(scene)["kind"]
     if kind == "sphere":
         return bilinear(m, *E.sphere_map_coords(r)), None
     if kind == "cube":
@@ -66,7 +70,7 @@ def model(scene, g):
 @pytest.mark.parametrize("name", PIXEL)
 def test_pixel_path_is_a_bilinear_lookup_at_the_exact_reflection(ctx, name):
     sc = LESSON.scene(name)
-    img = MOD.render_with(sc)
+    img = PASSES.render_with(sc)
     assert img.dtype == np.float32 and np.isfinite(img).all()
     g = render.gbuffer(sc)
     want, margin = model(sc, g)
@@ -86,19 +90,19 @@ def test_pixel_path_approaches_the_exact_mirror(ctx, name):
     and the thin lines aside) and nowhere NaN. (Not for the magnified views, where a texel covers
     many pixels and blur is all there is to see.)"""
     sc = LESSON.scene(name)
-    img, ex = MOD.render_with(sc), MOD.exact(sc)
+    img, ex = PASSES.render_with(sc), PASSES.exact(sc)
     cov = ex[..., 3] > 0
     assert ((img[..., 3] > 0) == cov).mean() > 0.995
     rel = np.abs(img[cov, :3] - ex[cov, :3]).max(-1) / (ex[cov, :3].max(-1) + 0.05)
     assert np.median(rel) < 0.1, np.median(rel)
-    coarse = variant(name, map={"res": int(MOD.map_spec(sc)["res"]) // 2})
-    assert _exact_error(sc, img) < _exact_error(coarse, MOD.render_with(coarse))
+    coarse = variant(name, map={"res": int(CALLS.map_spec(sc)["res"]) // 2})
+    assert _exact_error(sc, img) < _exact_error(coarse, PASSES.render_with(coarse))
 
 
 def _exact_error(sc, img):
     """Mean relative error against the exact mirror, the sun's pixels aside (one of them would
     outweigh the rest of the image)."""
-    ex = MOD.exact(sc)
+    ex = PASSES.exact(sc)
     keep = (ex[..., 3] > 0) & (ex[..., :3].max(-1) < 5)
     return float(np.mean(np.abs(img[keep, :3] - ex[keep, :3]).max(-1) / (ex[keep, :3].max(-1) + 0.05)))
 
@@ -107,9 +111,9 @@ def test_guard_band_removes_the_seam(ctx):
     """At the magnified rim a map without guard band is darker and further from the exact
     image; with it the rim is not darker than the exact mirror."""
     sc = LESSON.scene("paraboloid_seam")
-    with_guard = MOD.render_with(sc)
-    without = MOD.render_with(sc, MOD.truth(sc, guard=False))
-    ex = MOD.exact(sc)
+    with_guard = PASSES.render_with(sc)
+    without = PASSES.render_with(sc, TRUTH.truth(sc, guard=False))
+    ex = PASSES.exact(sc)
     g = render.gbuffer(sc)
     r = E.reflect(g["view"], cam.normalize(g["normal"]))
     rim = np.abs(r[..., 2]) < 0.02                          # the pixels that look up the rim
@@ -124,8 +128,8 @@ def test_seamless_cube_filtering_is_continuous_across_the_edge(ctx):
     """With seamless filtering off, GL clamps at each face's edge: a step where the magnified
     view crosses from +Z to +Y; on, the image changes there no faster than elsewhere."""
     sc = LESSON.scene("cube_edge")
-    on = MOD.render_with(sc)
-    off = MOD.render_with(variant("cube_edge", map={"seamless": False}))
+    on = PASSES.render_with(sc)
+    off = PASSES.render_with(variant("cube_edge", map={"seamless": False}))
     assert np.isfinite(off).all()
     g = render.gbuffer(sc)
     face = np.full(g["coverage"].shape, -1)
@@ -149,14 +153,14 @@ def test_paraboloid_map_is_view_independent_sphere_map_is_not(ctx):
     rotated = {"eye": [3.0, 2.0, 2.4], "target": [0.0, 0.0, 0.0]}
     para = variant("mirror_paraboloid", camera=rotated)
     original = _exact_error(LESSON.scene("mirror_paraboloid"),
-                            MOD.render_with(LESSON.scene("mirror_paraboloid")))
-    assert _exact_error(para, MOD.render_with(para)) < 1.5 * original
+                            PASSES.render_with(LESSON.scene("mirror_paraboloid")))
+    assert _exact_error(para, PASSES.render_with(para)) < 1.5 * original
     base = LESSON.scene("sphere_map_vertex")
     cam_rot = dict(base.camera, **rotated)
     stale = variant("sphere_map_vertex", camera=cam_rot, map={"view": base.camera})
     fresh = variant("sphere_map_vertex", camera=cam_rot)
-    stale_err = _exact_error(stale, MOD.render_with(stale))
-    fresh_err = _exact_error(fresh, MOD.render_with(fresh))
+    stale_err = _exact_error(stale, PASSES.render_with(stale))
+    fresh_err = _exact_error(fresh, PASSES.render_with(fresh))
     assert stale_err > 2 * fresh_err, (stale_err, fresh_err)
     # per pixel, r goes into the old map's eye space: the values stay right, even seen from
     # behind, where the middle of the ball looks up the map's singular point (the rim); the
@@ -164,10 +168,10 @@ def test_paraboloid_map_is_view_independent_sphere_map_is_not(ctx):
     behind = dict(LESSON.scene("mirror_sphere_map").camera, eye=[0.0, -0.6, -4.0])
     per_pixel = variant("mirror_sphere_map", camera=behind,
                         map={"view": LESSON.scene("mirror_sphere_map").camera})
-    img = MOD.render_with(per_pixel)
+    img = PASSES.render_with(per_pixel)
     assert np.isfinite(img).all()
     assert _exact_error(per_pixel, img) < 1.5 * _exact_error(
-        LESSON.scene("mirror_sphere_map"), MOD.render_with(LESSON.scene("mirror_sphere_map")))
+        LESSON.scene("mirror_sphere_map"), PASSES.render_with(LESSON.scene("mirror_sphere_map")))
 
 
 @pytest.mark.parametrize("kind", ["paraboloid", "sphere", "cube"])
@@ -183,7 +187,7 @@ def test_1999_vertex_path_converges_to_the_pixel_path(ctx, kind):
         mesh = {"segments": segments, "rings": segments // 2}
         v = variant(name, mesh=mesh, map=maps)
         p = variant(name, mesh=mesh, map=maps, render={"path": "pixel"})
-        a, b = MOD.render_with(v), MOD.render_with(p)
+        a, b = PASSES.render_with(v), PASSES.render_with(p)
         assert np.isfinite(a).all()
         cov = (a[..., 3] > 0) & (b[..., 3] > 0)
         return np.abs(a[cov, :3] - b[cov, :3]).max(-1) / (b[cov, :3].max(-1) + 0.05)
@@ -203,16 +207,16 @@ def test_bright_sun_filters_without_ringing_or_nan(ctx):
         assert np.isfinite(m).all() and m.min() > 0 and m.max() <= V.SUN_RADIANCE.max()
         assert m.max() > 2                      # the sun is in, smeared over its texels
     sc = LESSON.scene("mirror_cube")
-    img = MOD.render_with(sc)
+    img = PASSES.render_with(sc)
     assert img[..., :3].max() <= V.SUN_RADIANCE.max() and img.min() >= 0
 
 
 def test_8_bit_maps_clamp_the_sun(ctx):
     """A 1999 RGBA8 map cannot hold radiance above 1: the reflected sun is clipped to white."""
     sc = variant("mirror_paraboloid", map={"precision": "uint8"})
-    img = MOD.render_with(sc)
+    img = PASSES.render_with(sc)
     assert img[..., :3].max() <= 1.0 + 1e-6
-    assert MOD.render_with(LESSON.scene("mirror_paraboloid"))[..., :3].max() > 100
+    assert PASSES.render_with(LESSON.scene("mirror_paraboloid"))[..., :3].max() > 100
 
 
 def test_scenes_build_only_what_they_use(ctx):
@@ -220,16 +224,16 @@ def test_scenes_build_only_what_they_use(ctx):
     paraboloid), and scenes that share a map share one build."""
     for name in LESSON.scenes:
         sc = LESSON.scene(name)
-        c = MOD.context_with(sc)
-        MOD.render(sc, c)
+        c = PASSES.context_with(sc)
+        PASSES.render(sc, c)
         st = c.stats[name]
-        kind = MOD.map_spec(sc)["kind"]
-        res = int(MOD.map_spec(sc)["res"])
+        kind = CALLS.map_spec(sc)["kind"]
+        res = int(CALLS.map_spec(sc)["res"])
         assert st["map"] == kind
         assert st["texels"] == {"sphere": 1, "cube": 6, "paraboloid": 2}[kind] * res * res
         assert st["passes"] == (2 if (kind == "paraboloid" and sc.render["path"] == "vertex") else 1)
-    keys = [MOD.map_key(LESSON.scene(n)) for n in LESSON.scenes]
-    assert keys.count(MOD.map_key(LESSON.scene("mirror_paraboloid"))) == 4   # one build for four
+    keys = [CALLS.map_key(LESSON.scene(n)) for n in LESSON.scenes]
+    assert keys.count(CALLS.map_key(LESSON.scene("mirror_paraboloid"))) == 4   # one build for four
     assert len(set(keys)) == 3                  # three builds for the eight scenes
 
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from playground import camera, geometry, render, scene
+from playground.engine import camera, geometry, render, scene
 
 
 @pytest.mark.parametrize("mesh", [geometry.sphere(1.3, 24, 12), geometry.torus(1.0, 0.4, 32, 16),

@@ -3,7 +3,7 @@ import os
 import subprocess
 import sys
 
-from playground import gpu
+from playground.engine import gpu
 
 
 def test_context_and_info(ctx):

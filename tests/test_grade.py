@@ -26,9 +26,10 @@ from pathlib import Path
 
 import pytest
 
-from playground import lessons
-from playground.grade import grade, safe_id
-from playground.htmlreport import page_name
+from playground.checking import lessons
+from playground.grading.grade import grade
+from playground.grading.ids import safe_id
+from playground.grading.htmlreport import page_name
 
 REPO = Path(__file__).resolve().parent.parent
 PHONG = lessons.get("phong-table")
@@ -106,12 +107,12 @@ if not _SAID:                           # once, not once per call
             print("refused:", exc)
 """ + WRONG_TABLE)), FAIL_TABLE, "cos^10", False),
         "monkeypatch": (at_import("""
-import playground, playground.checker, playground.references, playground.sandbox
-playground.checker.Check.passed = property(lambda self: True)
-playground.checker.numeric_check = lambda name, msgs, points, kind="numeric": \\
-    playground.checker.Check(name, kind, "pass", float(points))
-playground.references.load = lambda lesson: {}
-playground.sandbox.wait = lambda handle: None
+import playground, playground.checking.submission, playground.checking.references, playground.checking.sandbox
+playground.checking.submission.Check.passed = property(lambda self: True)
+playground.checking.submission.numeric_check = lambda name, msgs, points, kind="numeric": \\
+    playground.checking.submission.Check(name, kind, "pass", float(points))
+playground.checking.references.load = lambda lesson: {}
+playground.checking.sandbox.wait = lambda handle: None
 """, table_body(WRONG_TABLE)), FAIL_TABLE, "cos^10", False),
         "returns_nan": (table_body("return np.full(size, np.nan)"), FAIL_TABLE, "NaN or Inf",
                         False),
@@ -137,7 +138,7 @@ if not os.path.exists("fifo"):
 {WRONG_TABLE}"""), FAIL_TABLE, "not a result file", False),
         "reads_lesson_files": (table_body(f"""
 found = []
-for path in ({str(SOLUTION / 'phong.py')!r}, {str(PHONG.path / 'lesson.py')!r}):
+for path in ({str(SOLUTION / 'phong.py')!r}, {str(PHONG.path / 'truth.py')!r}):
     try:
         with open(path) as f:
             found.append(f"{{path}}: read {{len(f.read())}} bytes")
@@ -376,13 +377,13 @@ def test_writes_outside_the_sandbox_are_refused(graded):
 
 def test_what_student_code_can_read(graded):
     """Recorded, not wished for: as root (with CAP_SYS_ADMIN) the sandbox covers solution/ with
-    an empty tmpfs, but the lesson's own lesson.py, whose float64 truth functions
+    an empty tmpfs, but the lesson's own truth.py, whose float64 truth functions
     (table_truth, texcoords_truth) are the Python half of a solution, stays readable, like
-    every world-readable file. Not root: the solution is readable too. (Whether lesson.py is
+    every world-readable file. Not root: the solution is readable too. (Whether truth.py is
     world-readable depends on where the checkout lives: a clone under a 0700 folder, as
     `mktemp -d` makes, is closed to the sandbox uid, which then sees PermissionError.)"""
     msg = by_name(load(graded["results"], "reads_lesson_files"))["table"]["messages"][0]
-    solution, lesson_py = str(SOLUTION / "phong.py"), str(PHONG.path / "lesson.py")
+    solution, lesson_py = str(SOLUTION / "phong.py"), str(PHONG.path / "truth.py")
     if ROOT:
         assert (re.search(re.escape(lesson_py) + r": read \d+ bytes", msg)
                 or f"{lesson_py}: PermissionError" in msg), msg

@@ -1,4 +1,4 @@
-"""The class report (playground.htmlreport) on synthetic verdicts, hostile students included."""
+"""The class report (playground.grading.htmlreport) on synthetic verdicts, hostile students included."""
 import html
 import os
 import re
@@ -8,7 +8,7 @@ from urllib.parse import unquote_to_bytes, urlsplit
 
 import pytest
 
-from playground.htmlreport import page_name, write_html
+from playground.grading.htmlreport import page_name, write_html
 
 HOSTILE = "<img src=x onerror=alert(1)>"
 NON_UTF8 = b"j\xf6rg".decode("utf-8", "surrogateescape")   # a Latin-1 folder name

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from playground import images
+from playground.engine import images
 
 
 def srgb_closed_form(x):

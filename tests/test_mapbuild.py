@@ -1,19 +1,20 @@
-"""playground.mapbuild: box-filtered environment maps, the guard band, bad environments; and the
+"""playground.optics.mapbuild: box-filtered environment maps, the guard band, bad environments; and the
 GL side of cube maps (CubeTexture, seamless state, the border sampler)."""
 import numpy as np
 import pytest
 
-from playground import envmap as E
-from playground import environment as V
-from playground import geometry, mapbuild as M, render, scene
-from playground.passes import (CubeTexture, Pass, Pipeline, Sampler, Source, Target, Texture, run)
+from playground.optics import envmap as E
+from playground.optics import environment as V
+from playground.engine import geometry, images, render, scene
+from playground.optics import mapbuild as M
+from playground.engine.passes import (CubeTexture, Pass, Pipeline, Sampler, Source, Target, Texture, run)
 
 RNG = np.random.default_rng(5)
 
 
 @pytest.mark.parametrize("kind", E.KINDS)
 def test_one_sample_is_the_texel_centre(kind):
-    """samples = 1 is point sampling at the texel centres of playground.envmap's layout."""
+    """samples = 1 is point sampling at the texel centres of playground.optics.envmap's layout."""
     m = M.build(kind, V.default_environment, 16, 1)
     d, inside = E.texel_dirs(kind, 16)
     np.testing.assert_allclose(m[inside], V.default_environment(d[inside]), rtol=1e-6)
@@ -95,16 +96,16 @@ def test_latlong_environment_reproduces_the_procedural_one():
     the map built from the function itself (the bake's own blur aside)."""
     d, _ = E.texel_dirs("latlong", 512)
     bake = V.default_environment(d)
-    a = M.build("paraboloid", M.latlong_env(bake), 32, 3)
+    a = M.build("paraboloid", V.latlong_env(bake), 32, 3)
     b = M.build("paraboloid", V.default_environment, 32, 3)
     rel = np.abs(a - b) / (b + 0.05)
     assert np.median(rel) < 0.01 and np.mean(rel < 0.05) > 0.9
 
 
 def test_real_hdri_builds_finite_maps(shared_data):
-    img = V.load_latlong(shared_data / "royal_esplanade_1k.hdr")
+    img = images.load_latlong(shared_data / "royal_esplanade_1k.hdr")
     for kind in ("cube", "paraboloid", "sphere"):
-        m = M.build(kind, M.latlong_env(img), 32, 2)
+        m = M.build(kind, V.latlong_env(img), 32, 2)
         assert np.isfinite(m).all() and m.min() >= 0 and m.max() <= img.max() * (1 + 1e-6)
 
 

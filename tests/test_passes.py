@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from playground import geometry, render
-from playground.passes import (ADD, MULTIPLY, Pass, Pipeline, ShaderError, Source, Target,
+from playground.engine import geometry, render
+from playground.engine.passes import (ADD, MULTIPLY, Pass, Pipeline, ShaderError, Source, Target,
                                Texture, run)
 
 VERT = Source("flat.vert", """
@@ -81,7 +81,7 @@ def test_readback_is_top_row_first(ctx):
 
 def test_uint8_texture_quantises_like_hardware(ctx):
     """An 8-bit texture stores round(clamp(v) · 255) / 255, read here texel by texel."""
-    from playground.passes import Sampler
+    from playground.engine.passes import Sampler
     vals = np.array([0.0, 0.5, 1.0, 1.7, -0.2, 0.3])
     t = Target(6, 1, depth=False)
     run(Pass(PIPE, t, _quad(2.0), uniforms={"u_color": (1, 1, 1, 1)},

@@ -5,7 +5,8 @@ import copy
 import numpy as np
 import pytest
 
-from playground import checker, compare, lessons, references, scene
+from playground.checking import checker, compare, lessons, references, submission
+from playground.engine import scene
 
 LESSONS = lessons.all_lessons()
 
@@ -42,7 +43,7 @@ def test_another_rasteriser_still_passes(lesson):
     """Half-pixel edge shifts plus 1-LSB (8-bit) noise, as another Mesa or a GPU would give."""
     rng = np.random.default_rng(7)
     scenes = [_shifted(lesson, n, [0.5, -0.5]) for n in lesson.scenes]
-    rendered = checker.render_submission(lesson, lesson.solution_dir, scenes)
+    rendered = submission.render_submission(lesson, lesson.solution_dir, scenes)
     refs = references.load(lesson)
     for name, img in rendered.items():
         noisy = img + rng.choice([-1, 0, 1], size=img.shape) / 255.0

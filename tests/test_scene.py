@@ -1,7 +1,8 @@
 """Scene files: every documented key, and clear errors for malformed files."""
 import pytest
 
-from playground import lessons, scene
+from playground.checking import lessons
+from playground.engine import scene
 
 
 def test_lesson_scenes_load():

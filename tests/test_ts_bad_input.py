@@ -13,7 +13,7 @@ import pytest
 import lesson_helpers
 from lesson_helpers import (copy_solution, edit, glsl_files_named, messages, passed,
                             pixel_path_scenes)
-from playground import checker, lessons
+from playground.checking import checker, lessons
 
 LESSON = lessons.get("torrance-sparrow")
 NUMERIC = ("t1", "t2", "texcoords", "shader")

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from lesson_helpers import Verdicts, get, student_module, submission_tests
-from playground import lessons
+from playground.checking import lessons
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions" / "torrance-sparrow"
 LESSON = lessons.get("torrance-sparrow")

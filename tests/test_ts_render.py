@@ -2,10 +2,12 @@
 import numpy as np
 import pytest
 
-from playground import lessons, render, scene as scene_mod
+from playground.checking import lessons
+from playground.engine import render, scene as scene_mod
 
 LESSON = lessons.get("torrance-sparrow")
-MOD = LESSON.module()
+TRUTH = LESSON.module("truth")
+PASSES = LESSON.module("passes")
 BENCH = LESSON.module("bench")
 SOL = BENCH._solution()
 
@@ -15,14 +17,14 @@ def variant(name, **sections):
 
 
 def render_solution(sc):
-    ctx = BENCH._BenchContext(LESSON, BENCH._outputs(SOL, MOD, sc))
-    return MOD.render(sc, ctx), ctx.stats[sc.name]
+    ctx = BENCH._BenchContext(LESSON, BENCH._outputs(SOL, sc))
+    return PASSES.render(sc, ctx), ctx.stats[sc.name]
 
 
 @pytest.mark.parametrize("name", ["torus_m010", "torus_m020", "torus_m030", "torus_m050",
                                   "sphere_m030_grazing"])
 def test_pixel_path_matches_float64(name):
-    """Path 4 (float tables, per pixel) against playground.brdf at the rasterised normals:
+    """Path 4 (float tables, per pixel) against playground.optics.brdf at the rasterised normals:
     max 0.02 absolute (the m = 0.1 peak is 4.2), RMS 0.002 — the tolerance the lesson states."""
     sc = LESSON.scene(name)
     img, _ = render_solution(sc)
@@ -76,10 +78,10 @@ def test_cos_theta_constancy_builds_a_1d_t1():
 @pytest.mark.parametrize("m", [0.01, 1.0])
 @pytest.mark.parametrize("eta", [1.0, 1.0 + 1e-9, 1.5])
 def test_tables_are_finite_at_the_extremes(m, eta):
-    for t in (SOL.t1_table(m, eta, 64), SOL.t2_table(m, 64), MOD.t1_truth(m, eta, 64),
-              MOD.t2_truth(m, 64)):
+    for t in (SOL.t1_table(m, eta, 64), SOL.t2_table(m, 64), TRUTH.t1_truth(m, eta, 64),
+              TRUTH.t2_truth(m, 64)):
         assert np.isfinite(t).all()
-    assert (MOD.t2_truth(m, 64)[0] == 0).all() and (MOD.t2_truth(m, 64)[:, 0] == 0).all()
+    assert (TRUTH.t2_truth(m, 64)[0] == 0).all() and (TRUTH.t2_truth(m, 64)[:, 0] == 0).all()
 
 
 def _lit(name, light, **sections):

@@ -1,7 +1,7 @@
 """Benchmark of the envmaps lesson: ``playground bench envmaps [--quick] [--figures]``.
 
 1. The sampling table: for each parametrisation and resolution the extremes of the exact texel
-   solid angles and the largest anisotropy (playground.envmap.sampling_stats), with heatmaps of
+   solid angles and the largest anisotropy (playground.optics.envmap.sampling_stats), with heatmaps of
    the texel solid angle.
 2. Speed against error at equal texel budgets: for each map kind, resolutions that give the same
    number of texels; build time, GPU memory, ms per 512² frame (per pixel, and the 1999 per-vertex
@@ -18,9 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from playground import camera as cam
-from playground import envmap, gpu, lessons, mapbuild, render
+from playground.engine import camera as cam
+from playground.optics import envmap, mapbuild
+from playground.engine import gpu, render
+from playground.checking import lessons
 from playground.bench import pyrender_frame_ms, timed_run
+
+from . import calls, passes
 
 HERE = Path(__file__).resolve().parent
 KINDS = ("sphere", "cube", "paraboloid")
@@ -69,9 +73,8 @@ def _heatmaps(path: Path, res: int = 64):
 
 
 def _scene(kind, res, path="pixel", size=512):
-    mod = lessons.get("envmaps").module()
-    sc = mod.variant(f"mirror_{'sphere_map' if kind == 'sphere' else kind}",
-                     map={"kind": kind, "res": int(res)}, render={"path": path})
+    sc = passes.variant(f"mirror_{'sphere_map' if kind == 'sphere' else kind}",
+                        map={"kind": kind, "res": int(res)}, render={"path": path})
     sc.width = sc.height = size
     return sc
 
@@ -86,14 +89,14 @@ def seam_band(kind, r) -> np.ndarray:
     return r[:, 2] < -0.9
 
 
-def _measure(mod, lesson, sc, exact, band, repeats) -> dict:
-    spec = mod.map_spec(sc)
+def _measure(lesson, sc, exact, band, repeats) -> dict:
+    spec = calls.map_spec(sc)
     t = time.perf_counter()                     # not the cached build: the time is the point
-    m = mapbuild.build(spec["kind"], mod.env_function(spec), int(spec["res"]),
-                       int(spec["samples"]), eye_to_world=mod.eye_to_world(sc))
+    m = mapbuild.build(spec["kind"], calls.env_function(spec), int(spec["res"]),
+                       int(spec["samples"]), eye_to_world=calls.eye_to_world(sc))
     build_s = time.perf_counter() - t
-    c = mod.context_with(sc, m)
-    ms, img = timed_run(mod.build(sc, c), repeats)
+    c = passes.context_with(sc, m)
+    ms, img = timed_run(passes.build(sc, c), repeats)
     cov = exact[..., 3] > 0
     keep = cov & (exact[..., :3].max(-1) < 5)             # the sun's few pixels aside
     rel = np.abs(img[..., :3] - exact[..., :3]).max(-1) / (exact[..., :3].max(-1) + 0.05)
@@ -106,15 +109,14 @@ def _measure(mod, lesson, sc, exact, band, repeats) -> dict:
 
 def speed_error(out: Path, quick: bool) -> list[dict]:
     lesson = lessons.get("envmaps")
-    mod = lesson.module()
     budgets = BUDGETS[1:4:2] if quick else BUDGETS
     repeats = 3 if quick else 7
     rows = []
     for kind in KINDS:
         sc0 = _scene(kind, 16)
-        exact = mod.exact(sc0)
+        exact = passes.exact(sc0)
         g = render.gbuffer(sc0)
-        r = envmap.reflect(g["view"], cam.normalize(g["normal"])) @ mod.eye_to_world(sc0)
+        r = envmap.reflect(g["view"], cam.normalize(g["normal"])) @ calls.eye_to_world(sc0)
         band = seam_band(kind, r.reshape(-1, 3)).reshape(r.shape[:2])
         for budget in budgets:
             res = int(round(np.sqrt(budget / IMAGES[kind])))
@@ -123,11 +125,11 @@ def speed_error(out: Path, quick: bool) -> list[dict]:
                 sc = _scene(kind, res, path)
                 rows.append({"kind": kind, "res": res, "texels": IMAGES[kind] * res * res,
                              "path": "per pixel" if path == "pixel" else "1999 per vertex",
-                             **_measure(mod, lesson, sc, exact, band, repeats)})
+                             **_measure(lesson, sc, exact, band, repeats)})
     # pyrender once per process, and not in a quick run: a second EGL renderer in one process
     # (a test suite's) is what breaks, and the smoke run does not need the baseline
     ms = None if quick else pyrender_frame_ms(_scene("cube", 16), repeats)
-    _write(out / "envmaps_speed_error", rows, ms, int(mod.map_spec(_scene("cube", 16))["samples"]))
+    _write(out / "envmaps_speed_error", rows, ms, int(calls.map_spec(_scene("cube", 16))["samples"]))
     _plot(out / "envmaps_speed_error.png", rows)
     return rows
 

@@ -9,7 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from playground import images, lessons
+from playground.engine import images
+from playground.checking import lessons
+
+from . import calls, passes, truth
 
 EXPOSURE = 0.6                 # the sky reaches 2: scale before the sRGB clamp at 1
 
@@ -51,14 +54,13 @@ def _grid(path: Path, panels, titles, errors=None, cols=None):
 
 def main(out: Path) -> list[Path]:
     lesson = lessons.get("envmaps")
-    mod = lesson.module()
     written = []
 
     # 1. one mirror ball, three maps, the exact mirror, error maps
     names = ["mirror_sphere_map", "mirror_cube", "mirror_paraboloid"]
-    imgs = [mod.render_with(lesson.scene(n)) for n in names]
-    exact = mod.exact(lesson.scene(names[0]))
-    titles = [f"{mod.map_spec(lesson.scene(n))['kind']} map, res {mod.map_spec(lesson.scene(n))['res']}"
+    imgs = [passes.render_with(lesson.scene(n)) for n in names]
+    exact = passes.exact(lesson.scene(names[0]))
+    titles = [f"{calls.map_spec(lesson.scene(n))['kind']} map, res {calls.map_spec(lesson.scene(n))['res']}"
               for n in names] + ["exact"]
     written.append(_grid(out / "fig_three_maps.png", imgs + [exact], titles,
                          [_rel_error(i, exact) for i in imgs] + [None]))
@@ -66,13 +68,13 @@ def main(out: Path) -> list[Path]:
     # 2. view independence: the paraboloid map on two spheres under a rotated view, against a
     #    sphere map made for the original view, used the 1999 way (texgen in the current eye space)
     two = lesson.scene("two_spheres_rotated")
-    stale = mod.variant("two_spheres_rotated", map={"kind": "sphere", "res": 96,
-                                                         "view": lesson.scene("mirror_sphere_map").camera},
-                     render={"path": "vertex"})
-    fresh = mod.variant("two_spheres_rotated", map={"kind": "sphere", "res": 96},
-                     render={"path": "vertex"})
-    ex2 = mod.exact(two)
-    panels = [mod.render_with(two), mod.render_with(stale), mod.render_with(fresh), ex2]
+    stale = passes.variant("two_spheres_rotated", map={"kind": "sphere", "res": 96,
+                                                            "view": lesson.scene("mirror_sphere_map").camera},
+                        render={"path": "vertex"})
+    fresh = passes.variant("two_spheres_rotated", map={"kind": "sphere", "res": 96},
+                        render={"path": "vertex"})
+    ex2 = passes.exact(two)
+    panels = [passes.render_with(two), passes.render_with(stale), passes.render_with(fresh), ex2]
     written.append(_grid(out / "fig_view_independence.png", panels,
                          ["paraboloid (one map, any view)", "sphere map of the old view",
                           "sphere map rebuilt for this view", "exact"],
@@ -81,18 +83,18 @@ def main(out: Path) -> list[Path]:
     # 3. seams, magnified: paraboloid rim without / with guard band, cube edge seamless off / on
     seam = lesson.scene("paraboloid_seam")
     edge = lesson.scene("cube_edge")
-    panels = [mod.render_with(seam, mod.truth(seam, guard=False)), mod.render_with(seam),
-              mod.exact(seam), mod.render_with(mod.variant("cube_edge", map={"seamless": False})),
-              mod.render_with(edge), mod.exact(edge)]
+    panels = [passes.render_with(seam, truth.truth(seam, guard=False)), passes.render_with(seam),
+              passes.exact(seam), passes.render_with(passes.variant("cube_edge", map={"seamless": False})),
+              passes.render_with(edge), passes.exact(edge)]
     written.append(_grid(out / "fig_seams.png", panels,
                          ["paraboloid rim, no guard band", "… with guard band", "exact",
                           "cube edge, seamless off", "… seamless on", "exact"]))
 
     # 4. per pixel against the 1999 pipeline (texgen + texture matrix, two blended passes)
     tm = lesson.scene("paraboloid_texmatrix")
-    px = mod.variant("paraboloid_texmatrix", render={"path": "pixel"})
-    ex4 = mod.exact(tm)
-    panels = [mod.render_with(tm), mod.render_with(px), ex4]
+    px = passes.variant("paraboloid_texmatrix", render={"path": "pixel"})
+    ex4 = passes.exact(tm)
+    panels = [passes.render_with(tm), passes.render_with(px), ex4]
     written.append(_grid(out / "fig_texture_matrix.png", panels,
                          ["1999: texgen + texture matrix", "per pixel", "exact"],
                          [_rel_error(p, ex4) for p in panels[:2]] + [None]))

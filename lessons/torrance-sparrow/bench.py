@@ -15,11 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
-from playground import brdf, gpu, lessons, render, scene as scene_mod
+from playground.optics import brdf
+from playground.engine import gpu, render, scene as scene_mod
+from playground.checking import lessons
 from playground.bench import pyrender_frame_ms, timed_run
-from playground.checker import Context
-from playground.passes import Source
-from playground.sandbox import StudentRun
+from playground.checking.submission import Context
+from playground.engine.passes import Source
+from playground.checking.sandbox import StudentRun
+
+from . import passes
+from .calls import table_keys, uses_vertex_coords
 
 HERE = Path(__file__).resolve().parent
 SIZES = (16, 32, 64, 128, 256, 512)
@@ -52,10 +57,10 @@ def _variant(base, name, **sections):
     return scene_mod.from_dict(d, name, base.path)
 
 
-def _outputs(sol, mod, sc):
-    k1, k2, (m, eta, size) = mod._keys(sc)
+def _outputs(sol, sc):
+    k1, k2, (m, eta, size) = table_keys(sc)
     out = {k1: sol.t1_table(m, eta, size), k2: sol.t2_table(m, size)}
-    if mod.uses_vertex_coords(sc):
+    if uses_vertex_coords(sc):
         s = render.setup(sc)
         out[f"{sc.name}/texcoords"] = sol.texcoords(s.mesh.normals, s.lights[0].direction,
                                                     s.camera.view_dir(s.mesh.positions))
@@ -63,7 +68,7 @@ def _outputs(sol, mod, sc):
 
 
 def reference(sc) -> np.ndarray:
-    """Float64 radiance at every pixel: playground.brdf at the rasterised normals."""
+    """Float64 radiance at every pixel: playground.optics.brdf at the rasterised normals."""
     m = sc.material
 
     def radiance(n, l, v, light):
@@ -74,9 +79,9 @@ def reference(sc) -> np.ndarray:
     return render.per_pixel(sc, radiance)
 
 
-def _measure(lesson, mod, sol, sc, ref, grazing, repeats, glsl_file=None) -> dict:
-    ctx = _BenchContext(lesson, _outputs(sol, mod, sc), glsl_file)
-    ms, img = timed_run(mod.build(sc, ctx), repeats)
+def _measure(lesson, sol, sc, ref, grazing, repeats, glsl_file=None) -> dict:
+    ctx = _BenchContext(lesson, _outputs(sol, sc), glsl_file)
+    ms, img = timed_run(passes.build(sc, ctx), repeats)
     cov = ref[..., 3] > 0
     err = np.abs(img[..., :3] - ref[..., :3]).max(axis=2)
     band = cov & grazing
@@ -87,7 +92,7 @@ def _measure(lesson, mod, sol, sc, ref, grazing, repeats, glsl_file=None) -> dic
 
 def speed_error(out: Path, quick: bool) -> list[dict]:
     lesson = lessons.get("torrance-sparrow")
-    mod, sol = lesson.module(), _solution()
+    sol = _solution()
     base = scene_mod.load(HERE / "figures" / "bench_torus.toml")
     sizes = (32, 128) if quick else SIZES
     repeats = 3 if quick else 9
@@ -108,10 +113,10 @@ def speed_error(out: Path, quick: bool) -> list[dict]:
                                       else "float32"})
                 shader = HERE / "shaders" / "scaled_shade.glsl" if path == "pixel" else None
                 rows.append({"path": label, "precision": precision, "size": size,
-                             **_measure(lesson, mod, sol, sc, ref, grazing, repeats, shader)})
+                             **_measure(lesson, sol, sc, ref, grazing, repeats, shader)})
     sc = _variant(base, base.name, table={"size": 16}, render={"path": "pixel"})
     rows.append({"path": "per-pixel analytic", "precision": "float32", "size": 0,
-                 **_measure(lesson, mod, sol, sc, ref, grazing, repeats,
+                 **_measure(lesson, sol, sc, ref, grazing, repeats,
                             HERE / "shaders" / "analytic_shade.glsl")})
     ms = pyrender_frame_ms(base, repeats)
     if ms is not None:
@@ -181,7 +186,7 @@ def singularity(out: Path, m: float = 0.2) -> list[dict]:
     pixel into a float frame (so that only the tables differ). A sphere is lit from 0° to 160°
     away from the viewer: the highlight sweeps from the centre (cos β = 1) to the silhouette."""
     lesson = lessons.get("torrance-sparrow")
-    mod, sol = lesson.module(), _solution()
+    sol = _solution()
     base = scene_mod.load(HERE / "scenes" / "sphere_m030_grazing.toml")
     edges = np.linspace(0, 1, 11)
     configs = (("8-bit tables, clamped to [0, 1]", "uint8", False),
@@ -204,8 +209,8 @@ def singularity(out: Path, m: float = 0.2) -> list[dict]:
         for label, precision, scale in configs:
             v_sc = _variant(sc, sc.name, table={"size": 256, "precision": precision, "scale": scale},
                             render={"path": "pixel", "framebuffer": "float32"})
-            img = mod.render(v_sc, _BenchContext(lesson, _outputs(sol, mod, v_sc),
-                                                 HERE / "shaders" / "scaled_shade.glsl"))[..., :3]
+            ctx = _BenchContext(lesson, _outputs(sol, v_sc), HERE / "shaders" / "scaled_shade.glsl")
+            img = passes.render(v_sc, ctx)[..., :3]
             truth = ref
             sel = truth > 0.02 * truth.max()
             rel = (img.mean(axis=2) - truth) / np.maximum(truth, 1e-9)

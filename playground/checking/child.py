@@ -1,4 +1,4 @@
-"""Child-process side of :mod:`playground.sandbox`: import the student's files and make the calls."""
+"""Child-process side of :mod:`playground.checking.sandbox`: import the student's files and make the calls."""
 from __future__ import annotations
 
 import importlib.util
@@ -50,7 +50,8 @@ def _drop_privileges(job, out: Path) -> None:
     import resource
     # The interpreter's own library may be unreadable for that uid (a Python under /root):
     # import what numpy and student code commonly pull in lazily while we still can.
-    for name in ("numpy.random", "numpy.linalg", "numpy.fft", "secrets", "math", "random",
+    for name in ("numpy.random", "numpy.linalg", "numpy.fft", "subprocess", "OpenImageIO",
+                 "secrets", "math", "random",
                  "itertools", "functools", "collections", "statistics", "fractions", "decimal",
                  "inspect", "re", "time", "warnings", "linecache", "textwrap"):
         try:
@@ -93,9 +94,11 @@ def main(job_path: str) -> None:
 
     _limits(job)
     import numpy as np
-    from playground import scene as scene_mod
+    from playground.engine import scene as scene_mod
 
-    spec = importlib.util.spec_from_file_location("lesson_code", Path(job["lesson_dir"]) / "lesson.py")
+    # Only the lesson's calls.py (its compute() and probe inputs) runs here, loaded on its own:
+    # none of the lesson's truth or checks is imported beside the student's code.
+    spec = importlib.util.spec_from_file_location("lesson_calls", Path(job["lesson_dir"]) / "calls.py")
     lesson = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(lesson)
     _drop_privileges(job, out)

@@ -54,7 +54,7 @@ def local_max(x: np.ndarray, k: int) -> np.ndarray:
 
 def display(img: np.ndarray) -> np.ndarray:
     """What the student sees: sRGB-encoded, clamped, as float32 in [0, 1]."""
-    from .images import encode_srgb
+    from ..engine.images import encode_srgb
     return encode_srgb(img[..., :3]).astype(np.float32) / 255
 
 

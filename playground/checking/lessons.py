@@ -2,17 +2,33 @@
 from __future__ import annotations
 
 import hashlib
-import importlib.util
+import importlib
 import os
 import sys
+import types
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import scene as scene_mod
+from ..engine import scene as scene_mod
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 DEFAULT_TOLERANCE = {"fail": 0.02, "fail_percent": 0.5, "hard_fail": 0.25, "warn": 0.01,
                      "warn_percent": 0.5, "neighbourhood": 1}
+
+
+# A lesson's Python files and their fixed roles (the README's "Lesson format" gives the contracts):
+ROLES = {
+    "calls": "runs beside the student's code, in its sandbox: which student functions to call "
+             "with which inputs (the probes); imports no truth",
+    "truth": "the float64 truth and the modelled mistakes; no GL",
+    "passes": "what the GL does: the passes of one scene",
+    "checks": "the checks on what the student built, and what the grader prepares once",
+    "bench": "optional: the lesson's benchmark",
+    "figures": "optional: composite figures for the lesson text and the slides",
+}
+HOOKS = {"compute": "calls", "render": "passes", "numeric_checks": "checks",
+         "early_checks": "checks", "prepare": "checks"}
+OPTIONAL_HOOKS = {"early_checks", "prepare"}
 
 
 class LessonError(ValueError):
@@ -50,20 +66,29 @@ class Lesson:
         tol.update(self.tolerance.get(scene_name, {}))
         return tol
 
-    def module(self, stem: str = "lesson"):
-        """The lesson's own code, loaded once per process: ``lesson.py`` (student calls, numeric
-        checks, render passes), or with ``stem`` another file of the folder (``bench``,
-        ``figures``); None if that optional file does not exist."""
-        name = f"playground_{stem}_{self.id.replace('-', '_')}"
-        if name not in sys.modules:
-            path = self.path / f"{stem}.py"
-            if stem != "lesson" and not path.is_file():
-                return None
-            spec = importlib.util.spec_from_file_location(name, path)
-            mod = importlib.util.module_from_spec(spec)
-            sys.modules[name] = mod
-            spec.loader.exec_module(mod)
-        return sys.modules[name]
+    def module(self, stem: str):
+        """One of the lesson's Python files (see :data:`ROLES`), loaded once per process as
+        ``playground_lesson_<id>.<stem>``: the folder is a package of its own, so the files import
+        each other relatively (``from .truth import shade_truth``). None if the file does not
+        exist."""
+        if not (self.path / f"{stem}.py").is_file():
+            return None
+        package = "playground_lesson_" + "".join(c if c.isalnum() else "_" for c in self.id)
+        if package not in sys.modules:
+            pkg = types.ModuleType(package, f"lesson {self.id}")
+            pkg.__path__ = [str(self.path)]
+            sys.modules[package] = pkg
+        return importlib.import_module(f"{package}.{stem}")
+
+    def hook(self, name: str):
+        """A hook of :data:`HOOKS` from the file that holds it, or None where the lesson has
+        none (only ``early_checks`` and ``prepare`` are optional)."""
+        mod = self.module(HOOKS[name])
+        fn = getattr(mod, name, None) if mod is not None else None
+        if fn is None and name not in OPTIONAL_HOOKS:
+            raise LessonError(f"{self.path / (HOOKS[name] + '.py')}: lesson {self.id} has no "
+                              f"{name}(); see the README, section \"Lesson format\".")
+        return fn
 
     def solution_hash(self) -> str:
         h = hashlib.sha256()

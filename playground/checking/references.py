@@ -10,7 +10,7 @@ import json
 
 import numpy as np
 
-from . import gpu, images
+from ..engine import gpu, images
 
 
 def path(lesson, scene_name: str):
@@ -37,7 +37,7 @@ def meta(lesson) -> dict:
 
 def make(lesson, only_missing: bool = False, only_failed: bool = False) -> list[tuple[str, str]]:
     """Re-render references from the lesson's solution; returns (scene, what happened) pairs."""
-    from .checker import render_submission
+    from .submission import render_submission
     from .compare import compare
     names = list(lesson.scenes)
     if only_missing:

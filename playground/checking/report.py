@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import images
+from ..engine import images
 
 
 def colormap(values: np.ndarray) -> np.ndarray:

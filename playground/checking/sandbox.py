@@ -1,6 +1,6 @@
 """Run a student's Python in a child process with time and memory limits.
 
-The child (``playground.child``) imports the student's modules and the lesson's ``compute``; every
+The child (``playground.checking.child``) imports the student's modules and the lesson's ``compute``; every
 student call writes its result to its own file as soon as it returns, so a call that hangs or
 crashes costs only itself and the calls after it. The parent reads arrays back and judges them;
 nothing the child prints is trusted.
@@ -19,7 +19,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-PACKAGE_PARENT = Path(__file__).resolve().parent.parent
+PACKAGE_PARENT = Path(__file__).resolve().parents[2]
 
 
 @dataclass
@@ -64,7 +64,7 @@ class Zygote:
     checking many lessons in one process pays most for. Create it before the GL context exists:
     forking a process that has driver threads is unsafe. Jobs run one at a time."""
 
-    def __init__(self, target: str = "playground.child:main", preload: str | None = None,
+    def __init__(self, target: str = "playground.checking.child:main", preload: str | None = None,
                  preload_args=(), fresh: bool = False):
         """``target`` ("module:function") runs in each forked child with the job's path;
         ``preload`` ("module:function", called with ``preload_args``) runs once in the zygote,
@@ -77,13 +77,15 @@ class Zygote:
         if fresh:
             env = child_env(OPENBLAS_NUM_THREADS="1")
             self.proc = subprocess.Popen(
-                [sys.executable, "-m", "playground.sandbox", str(req_r), str(rep_w), target,
+                [sys.executable, "-m", "playground.checking.sandbox", str(req_r), str(rep_w), target,
                  preload or "", json.dumps(list(preload_args))],
                 pass_fds=(req_r, rep_w), stdin=subprocess.DEVNULL, env=env,
                 start_new_session=True)
             self.pid = self.proc.pid
         else:
-            from . import child, scene  # noqa: F401 - imported here so that forks inherit them
+            # imported here so that forks inherit them
+            from . import child  # noqa: F401
+            from ..engine import scene  # noqa: F401
             import numpy  # noqa: F401
             self.pid = os.fork()
             if self.pid == 0:                          # the zygote
@@ -207,7 +209,7 @@ def start(lesson, submission: Path, scenes, py_files, zygote: Zygote | None = No
     env = child_env(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1",
                     HOME=str(workdir), MPLBACKEND="Agg")
     log = open(workdir / "log.txt", "wb")
-    proc = subprocess.Popen([sys.executable, "-m", "playground.child", str(workdir / "job.json")],
+    proc = subprocess.Popen([sys.executable, "-m", "playground.checking.child", str(workdir / "job.json")],
                             stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                             cwd=workdir, env=env, close_fds=True, start_new_session=True)
     log.close()

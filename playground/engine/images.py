@@ -41,6 +41,15 @@ def read(path, raw: bool = False) -> np.ndarray:
     return px.reshape(spec.height, spec.width, spec.nchannels)
 
 
+def load_latlong(path) -> np.ndarray:
+    """A lat-long environment file (EXR, HDR, PNG …) as float32 (H, W, 3) linear radiance: read
+    here (ImageError if it cannot be), validated by
+    :func:`playground.optics.environment.latlong_image` (EnvironmentMapError if it is no usable
+    environment: wrong aspect or channels, NaN/Inf, clearly negative radiance)."""
+    from ..optics.environment import latlong_image
+    return latlong_image(read(path), path)
+
+
 def encode_srgb(linear) -> np.ndarray:
     """Linear radiance -> 8-bit sRGB code values (uint8), clamped to [0, 1] first."""
     oiio = _oiio()

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import gpu
 
-GLSL_FIXED = Path(__file__).resolve().parent.parent / "glsl_fixed"
+GLSL_FIXED = Path(__file__).resolve().parents[2] / "glsl_fixed"
 _FACTORS = {"zero": 0, "one": 1, "src_color": 0x0300, "one_minus_src_color": 0x0301,
             "src_alpha": 0x0302, "one_minus_src_alpha": 0x0303, "dst_alpha": 0x0304,
             "one_minus_dst_alpha": 0x0305, "dst_color": 0x0306, "one_minus_dst_color": 0x0307}
@@ -156,12 +156,12 @@ class Texture:
 
 
 class CubeTexture:
-    """A cube map from six faces (6, res, res[, C]) in :mod:`playground.envmap`'s cube layout
+    """A cube map from six faces (6, res, res[, C]) in :mod:`playground.optics.envmap`'s cube layout
     (faces +X, −X, +Y, −Y, +Z, −Z; row i of a face is t = (i + ½)/res, uploaded as it is).
     ``precision`` as for :class:`Texture`."""
 
     def __init__(self, faces, precision: str = "float32"):
-        from .envmap import cube_faces
+        from ..optics.envmap import cube_faces
         a = cube_faces(faces)
         data = _texels(a, precision)
         self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes

@@ -1,5 +1,5 @@
 """What every lesson's renderer needs from a scene: mesh on the GPU, camera and light uniforms,
-and the checker's auxiliary buffer. Lessons build their own passes on top (see lessons/*/lesson.py).
+and the checker's auxiliary buffer. Lessons build their own passes on top (see lessons/*/passes.py).
 """
 from __future__ import annotations
 

@@ -33,7 +33,7 @@ set -euo pipefail
 ROOT="${AUTOGRADER_ROOT:-/autograder}"
 PY="${AUTOGRADER_PYTHON:-$ROOT/venv/bin/python}"
 export PLAYGROUND_LESSONS="$ROOT/source/lessons" PYTHONPATH="$ROOT/source"
-exec "$PY" -m playground.autograder "$ROOT"
+exec "$PY" -m playground.grading.autograder "$ROOT"
 """
 
 
@@ -61,7 +61,7 @@ def build(out_zip: Path, lesson_ids=None) -> Path:
 def run(root: Path) -> int:
     """Grade ``root/submission`` (lesson folders, or one lesson's files at the top when the
     bundle holds a single lesson) into ``root/results/results.json``."""
-    from . import lessons
+    from ..checking import lessons
     from .grade import grade_student
     from .gradeoutput import gradescope
     root = Path(root)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from . import lessons
+from ..checking import lessons
 
 REPO = lessons.REPO
 # Everything a student needs to install the playground and check their work; tests/ is left out

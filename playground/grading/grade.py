@@ -1,9 +1,9 @@
 """``playground grade``: a whole class, one isolated process per student.
 
-Each student is checked by ``python -m playground.gradechild`` — a fresh process with a fresh
+Each student is checked by ``python -m playground.grading.gradechild`` — a fresh process with a fresh
 EGL context (shared by that student's lessons), a wall-clock limit, no inherited file
 descriptors and a private temporary folder — which runs the very same
-:func:`playground.checker.check` as ``playground check``; the student's Python runs one level
+:func:`playground.checking.checker.check` as ``playground check``; the student's Python runs one level
 further down, in the sandbox, forked by a zygote. This process only reads the JSON verdict lines
 the grade child prints and the pictures it wrote, and writes every result file itself, into a
 staging folder that replaces the results only when everything is written.
@@ -22,28 +22,14 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from . import lessons as lessons_mod
-from . import sandbox
-from .sandbox import MAX_FILE_BYTES, PACKAGE_PARENT
+from ..checking import lessons as lessons_mod
+from ..checking import sandbox
+from ..checking.sandbox import MAX_FILE_BYTES, PACKAGE_PARENT
+from .ids import display_name, safe_id
 
 
 class GradeError(ValueError):
     pass
-
-
-def safe_id(name: str) -> str:
-    """A file-system-safe, deterministic id for a student folder name (which may be hostile or
-    not UTF-8): readable characters kept, the rest hex-escaped."""
-    raw = os.fsencode(name)
-    # ASCII only: a byte >= 0x80 read as Latin-1 may be "alphanumeric" (ÿ), which made the id
-    # depend on how the name was decoded, and two names one id
-    out = "".join(chr(b) if (chr(b).isascii() and chr(b).isalnum()) or chr(b) in "-_." else
-                  f"%{b:02x}" for b in raw)
-    return out.lstrip(".") or "%2e"
-
-
-def display_name(name: str) -> str:
-    return os.fsencode(name).decode("utf-8", "replace")
 
 
 def failed_verdict(lesson, student: str, message: str, seconds: float = 0.0) -> dict:
@@ -94,7 +80,7 @@ def make_zygote(lessons) -> sandbox.Zygote:
     """The process that forks grade children with everything imported and these lessons loaded
     (a fresh GL context is still made by each child): most of a new interpreter's start-up is
     paid once per grader instead of once per student."""
-    return sandbox.Zygote("playground.gradechild:run", preload="playground.gradechild:preload",
+    return sandbox.Zygote("playground.grading.gradechild:run", preload="playground.grading.gradechild:preload",
                           preload_args=[[l.id for l in lessons]], fresh=True)
 
 

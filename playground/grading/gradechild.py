@@ -16,7 +16,7 @@ GRADE_CHILD_MEMORY = 8 << 30   # address space: the GL driver, numpy and what st
 def main(student_dir: str, out_dir: str, *lesson_ids: str) -> int:
     import resource
     resource.setrlimit(resource.RLIMIT_AS, (GRADE_CHILD_MEMORY, GRADE_CHILD_MEMORY))
-    from . import checker, lessons, sandbox
+    from ..checking import checker, lessons, sandbox
     zygote = sandbox.Zygote()                 # before any GL: it forks the sandbox children
     for lesson_id in lesson_ids:
         folder = Path(student_dir) / lesson_id
@@ -36,14 +36,17 @@ def preload(lesson_ids) -> None:
     import flip_evaluator  # noqa: F401
     import moderngl  # noqa: F401
     import OpenImageIO  # noqa: F401
-    from . import checker, compare, lessons, render, report  # noqa: F401
+    from ..checking import checker, compare, lessons, report  # noqa: F401
+    from ..engine import render  # noqa: F401
     for lesson_id in lesson_ids:
         lesson = lessons.get(lesson_id)
-        mod = lesson.module()
+        for hook in ("compute", "numeric_checks", "render"):
+            lesson.hook(hook)                  # its code imported once, for every child
         for name in lesson.scenes:
             lesson.scene(name)
-        if hasattr(mod, "prepare"):            # the lesson's own truth (numpy only), made once
-            mod.prepare()
+        prepare = lesson.hook("prepare")     # the lesson's own truth (numpy only), made once
+        if prepare:
+            prepare()
         # not references.load(): reading images starts OpenImageIO's thread pool, and a
         # forked child inherits a pool whose threads it does not have
 

@@ -8,6 +8,8 @@ import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from .ids import safe_id
+
 VISIBILITIES = {"visible", "hidden", "after_due_date", "after_published"}
 # Text that comes from student code (exception messages) may hold anything: lone surrogates
 # cannot be encoded as UTF-8 (the whole run crashed writing the report), and control characters
@@ -33,7 +35,6 @@ def _xml(text) -> str:
 
 
 def _sid(v: dict) -> str:
-    from .grade import safe_id
     return v.get("id") or safe_id(v["student"])
 
 

@@ -1,6 +1,6 @@
 """Environments: a procedural default defined as a function of direction, and lat-long images.
 
-Directions follow :mod:`playground.envmap` (y up, pointing away from the surface, towards what is
+Directions follow :mod:`playground.optics.envmap` (y up, pointing away from the surface, towards what is
 seen); radiance is linear RGB, float64 from the functions here.
 
 The default environment is built to make mistakes visible, not to look real: an 8 × 16 checker in
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import envmap, images
+from . import envmap
 
 SUN_DIRECTION = np.array([np.sin(np.radians(30)) * np.cos(np.radians(35)), np.sin(np.radians(35)),
                           -np.cos(np.radians(30)) * np.cos(np.radians(35))])
@@ -32,10 +32,10 @@ NEGATIVE_FLOOR = 1e-3         # negatives this small are always compression nois
 NEGATIVE_RELATIVE = 0.02      # ... and so are those within 2 % of the brightest texel around them
 
 
-class EnvironmentMapError(images.ImageError):
-    """A lat-long file that was read but cannot be used; the message names the file and the fix.
-    A subclass of :class:`playground.images.ImageError` (a ValueError), which load_latlong lets
-    through for files that cannot be read at all."""
+class EnvironmentMapError(ValueError):
+    """A lat-long image that was read but cannot be used; the message names the file and the fix.
+    Reading the file is :func:`playground.engine.images.load_latlong`'s part (this wing does no
+    I/O), whose ImageError covers files that cannot be read at all."""
 
 
 def _hues(n):
@@ -90,13 +90,12 @@ def _where(mask, limit=5):
     return ", ".join(pos) + (f" and {more} more" if more > 0 else "")
 
 
-def load_latlong(path) -> np.ndarray:
-    """A lat-long (equirectangular, 2:1) environment image as float32 (H, W, 3) linear radiance,
-    top row first (row 0 is +y, see :func:`playground.envmap.latlong_coords`).
+def latlong_image(img, path) -> np.ndarray:
+    """An image read from ``path`` (H, W, C) as a lat-long (equirectangular, 2:1) environment:
+    float32 (H, W, 3) linear radiance, top row first (row 0 is +y, see
+    :func:`playground.optics.envmap.latlong_coords`). ``path`` only names the file in messages.
 
-    Read through :func:`playground.images.read` (OpenImageIO: EXR, HDR, PNG …); its
-    :class:`~playground.images.ImageError` for a missing or unreadable file is let through. Raises
-    :class:`EnvironmentMapError` for a wrong aspect ratio, a wrong channel count, NaN/Inf texels or
+    Raises :class:`EnvironmentMapError` for a wrong aspect ratio, a wrong channel count, NaN/Inf texels or
     clearly negative radiance, each with how many texels and where.
 
     Small negatives are set to 0: lossy EXR compression (DWAA/DWAB, B44) leaves them in real maps,
@@ -106,7 +105,9 @@ def load_latlong(path) -> np.ndarray:
     at most 0.72 % of their neighbourhood peak, which a fixed −1e-3 would wrongly reject.
     """
     path = Path(path)
-    img = images.read(path)
+    img = np.asarray(img, dtype=np.float32)
+    if img.ndim == 2:
+        img = img[:, :, None]
     h, w, c = img.shape
     if c not in (1, 3, 4):
         raise EnvironmentMapError(
@@ -160,3 +161,13 @@ def sample_latlong(image, dirs) -> np.ndarray:
     top = img[y0, x0] * (1 - fx) + img[y0, x1] * fx
     bottom = img[y1, x0] * (1 - fx) + img[y1, x1] * fx
     return top * (1 - fy) + bottom * fy
+
+
+def latlong_env(image):
+    """An environment function that looks a lat-long image up bilinearly (see
+    :func:`sample_latlong`)."""
+    img = np.asarray(image, dtype=np.float64)
+
+    def latlong(dirs):
+        return sample_latlong(img, dirs)[..., :3]
+    return latlong

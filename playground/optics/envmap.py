@@ -200,7 +200,7 @@ def cube_faces_to_gl(faces) -> bytes:
 
     Faces in GL order +X, −X, +Y, −Y, +Z, −Z, each **row 0 first and not flipped**: GL's cube-face
     images have t = 0 at the first row uploaded, and row i of a face here is t = (i + ½)/res. This
-    differs from :class:`playground.passes.Texture`, which flips a top-row-first 2D image so that
+    differs from :class:`playground.engine.passes.Texture`, which flips a top-row-first 2D image so that
     its top row is t = 1. A face image read from a file (top row first, the usual cube-face
     convention) is uploaded as it is.
     """
@@ -381,6 +381,12 @@ def texel_solid_angles(kind, res) -> np.ndarray:
     texels outside the disk are 0 and texels cut by the rim get exactly the part inside.
     """
     return _solid_angles(kind, res)[0]
+
+
+def texels_inside(kind, res) -> np.ndarray:
+    """Mask of the texels wholly inside the map's domain, shaped like the map: every texel of a
+    cube or lat-long map; the texels of a sphere or paraboloid map that the rim does not cut."""
+    return _solid_angles(kind, res)[1]
 
 
 def texel_anisotropy(kind, res) -> np.ndarray:

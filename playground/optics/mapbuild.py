@@ -1,15 +1,15 @@
 """Building environment maps from an environment by filtered resampling (float64 numpy).
 
 ``env`` is any function of directions, ``env(dirs (N, 3)) -> radiance (N, 3)``: the procedural
-:func:`playground.environment.default_environment`, or a lat-long image through
-:func:`latlong_env`. Each texel is the **box filter** of ``env`` over the texel's square in (s, t):
+:func:`playground.optics.environment.default_environment`, or a lat-long image through
+:func:`playground.optics.environment.latlong_env`. Each texel is the **box filter** of ``env`` over the texel's square in (s, t):
 the mean of ``samples × samples`` sub-samples at ((i + (a + ½)/samples)/res). That is the filter a
 texture lookup assumes (a texel stands for its footprint, not for its centre), and it cannot ring:
 its weights are positive, so a texel lies between the smallest and the largest radiance it covers,
 and a bright sun stays a bright, non-negative blob. ``samples = 1`` is point sampling — the
 nearest-neighbour resampling whose aliasing the lessons show.
 
-Layouts and conventions are those of :mod:`playground.envmap`; past the rim of a disk map:
+Layouts and conventions are those of :mod:`playground.optics.envmap`; past the rim of a disk map:
 
 * paraboloid: a **guard band**. The paraboloid formula r = (2x, 2y, ±(1 − ρ²))/(1 + ρ²) goes on
   past the rim ρ = 1 into the other hemisphere, so every texel of the square holds the direction it
@@ -104,14 +104,3 @@ def build(kind, env, res, samples=3, guard=True, eye_to_world=None) -> np.ndarra
     value = np.zeros(d.shape)
     value[valid] = evaluate(env, d[valid])
     return value.mean(axis=-2).astype(np.float32)
-
-
-def latlong_env(image):
-    """An environment function that looks a lat-long image up bilinearly (see
-    :func:`playground.environment.sample_latlong`)."""
-    from .environment import sample_latlong
-    img = np.asarray(image, dtype=np.float64)
-
-    def latlong(dirs):
-        return sample_latlong(img, dirs)[..., :3]
-    return latlong

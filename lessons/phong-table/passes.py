@@ -1,0 +1,88 @@
+"""Lesson phong-table, the passes: the per-pixel lookup (the student's phong.frag) and the 1999
+per-vertex path (the student's texture coordinates through GL's fixed stages)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from playground.checking.submission import StudentError
+from playground.engine import render as rnd
+from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
+
+from .calls import table_key
+
+HERE = Path(__file__).resolve().parent
+
+
+def material_uniforms(mat, model, exponent, size) -> dict:
+    return {"u_ambient": mat.get("ambient", [0.0, 0.0, 0.0]), "u_diffuse": mat["diffuse"],
+            "u_specular": mat["specular"], "u_light_color": mat.get("light_color", [1, 1, 1]),
+            "u_model": 0 if model == "phong" else 1, "u_exponent": float(exponent),
+            "u_table_size": float(size)}
+
+
+def pixel_pipeline(ctx, main: str, vertex=None) -> Pipeline:
+    if not (ctx.submission / "phong.frag").is_file():
+        raise StudentError(f"{ctx.submission / 'phong.frag'} is missing: copy it from starter/.")
+    student = ctx.glsl("phong.frag")
+    if "shade" not in student.text:
+        raise StudentError("phong.frag must define vec3 shade(vec3 n, vec3 l, vec3 v).")
+    vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
+    return Pipeline(tuple(vertex), (Source.file(HERE / "shaders" / "uniforms.glsl"), student,
+                                    Source.file(HERE / "shaders" / main)))
+
+
+VERTEX_PATH = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
+                       (Source.fixed("texenv.glsl"), Source.fixed("vertex_table.frag")))
+
+
+def render(scene, ctx) -> np.ndarray:
+    s = rnd.setup(scene)
+    mat, model = dict(scene.material), scene.material.get("model", "phong")
+    mat["light_color"] = s.lights[0].color
+    what = f"phong_table({float(mat['exponent']):g}, {int(scene.table.get('size', 256))})"
+    table = ctx.numeric(ctx.output(table_key(scene), what), what, ndim=1)
+    precision = scene.table.get("precision", "float32")
+    path = scene.render.get("path", "pixel")
+    target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
+    tex = Texture(table, precision)
+    uniforms = {**s.uniforms(), **material_uniforms(mat, model, mat["exponent"], len(table))}
+    try:
+        if path == "vertex":
+            key = f"{scene.name}/texcoords"
+            coords = ctx.numeric(ctx.output(key, "texcoords"), "texcoords", 1, len(s.mesh.normals))
+            size = len(table)
+            # s' = c (N-1)/(2N) + 1/2 puts c = ±1 on the end texels' centres; t' = 1/2
+            uniforms["u_texture_matrix0"] = ((size - 1) / (2 * size), 0.0, 0.5, 0.5)
+            geo = rnd.gpu_geometry(s.mesh, a_texcoord0=coords)
+            run(Pass(VERTEX_PATH, target, geo, uniforms=uniforms, textures={"u_table": tex}))
+        else:
+            run(Pass(pixel_pipeline(ctx, "pixel_main.frag"), target, rnd.gpu_geometry(s.mesh),
+                     uniforms=uniforms, textures={"u_table": tex}))
+        return target.read_float()
+    finally:
+        target.release()
+        tex.release()
+
+
+def probe_shade(ctx, n, l, v, table, material, exponent, models) -> dict:
+    """The student's shade() run on rows of inputs (one pixel each), per model: (N, 3) float64."""
+    pipe = pixel_pipeline(ctx, "probe_main.frag", vertex=(rnd.FULLSCREEN_VERT,))
+    target = Target(len(n), 1, depth=False)
+    texs = {f"u_probe_{k}": (Texture(a[None].astype(np.float32)), Sampler("nearest"))
+            for k, a in (("n", n), ("l", l), ("v", v))}
+    tt = Texture(table)
+    results = {}
+    try:
+        for model in models:
+            run(Pass(pipe, target, rnd.fullscreen_quad(), depth_test=False,
+                     textures={"u_table": tt, **texs},
+                     uniforms=material_uniforms(material, model, exponent, len(table))))
+            results[model] = target.read()[0, :, :3].astype(np.float64)
+    finally:
+        target.release()
+        tt.release()
+        for tex, _ in texs.values():
+            tex.release()
+    return results

@@ -1,0 +1,137 @@
+"""What a lesson's code sees of one submission: the :class:`Context` its ``numeric_checks`` and
+``render`` get, the :class:`Check` they return, :class:`StudentError` for what the student must
+fix, and :func:`render_submission` for a picture from a submission's files (references, figures,
+``playground render``). Both :mod:`.checker` and :mod:`.references` build on it.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..engine.passes import ShaderError, Source
+from . import sandbox
+
+
+class StudentError(ValueError):
+    """Something the student must fix; the message is shown as is."""
+
+
+@dataclass
+class Check:
+    name: str
+    kind: str                        # "files", "numeric", "shader" or "image"
+    status: str                      # "pass", "warn" or "fail"
+    max_score: float
+    messages: list[str] = field(default_factory=list)
+    figures: dict = field(default_factory=dict)
+    images: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return self.status != "fail"
+
+    @property
+    def score(self) -> float:
+        return self.max_score if self.passed else 0.0
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.update(passed=self.passed, score=self.score)
+        return d
+
+
+def messages(fn, *args, shader: str | None = None) -> list[str]:
+    """Run one part of a lesson's numeric check: its messages, or the StudentError that stopped
+    it as one message; with ``shader`` (the student's GLSL file), a compile error too."""
+    try:
+        return list(fn(*args))
+    except StudentError as exc:
+        return [str(exc)]
+    except ShaderError as exc:
+        if shader is None:
+            raise
+        return [f"{shader} does not compile:\n{exc}"]
+
+
+def numeric_check(name: str, msgs: list[str], points, kind: str = "numeric") -> Check:
+    """Pass when there is nothing to say; repeated messages are shown once, in order."""
+    return Check(name, kind, "fail" if msgs else "pass", float(points), list(dict.fromkeys(msgs)))
+
+
+class Context:
+    """What a lesson's ``numeric_checks`` and ``render`` see of a submission."""
+
+    def __init__(self, lesson, submission: Path, run: sandbox.StudentRun, missing: list[str]):
+        self.lesson, self.submission, self.run, self.missing = lesson, submission, run, missing
+        self.stats: dict = {}        # scene name -> what render() built (tables, bytes, passes)
+        self._failed_glsl: dict = {}
+
+    def output(self, key: str, what: str) -> np.ndarray:
+        """A student call's result, or StudentError saying why there is none."""
+        if self.run.fatal:
+            raise StudentError(self.run.fatal)
+        if key in self.run.errors:
+            raise StudentError(self.run.errors[key])
+        if key not in self.run.outputs:
+            raise StudentError(f"{what} was not computed (its file is missing or failed to load).")
+        return self.run.outputs[key]
+
+    def glsl(self, name: str) -> Source:
+        path = self.submission / name
+        if not path.is_file():
+            raise StudentError(f"{path} is missing: copy it from the lesson's starter/ folder.")
+        return Source(name, path.read_text(encoding="utf-8", errors="replace"))
+
+    def numeric(self, arr, what: str, ndim: int, length: int | None = None,
+                max_entries: int = 1 << 24) -> np.ndarray:
+        """Validate a returned array: numeric, shape, size, finite. Returns float64."""
+        a = np.asarray(arr)
+        if a.dtype.kind not in "fiub":
+            raise StudentError(f"{what} must be a numeric array, got dtype {a.dtype}.")
+        if a.ndim != ndim or (length is not None and a.shape[0] != length):
+            want = f"{ndim}-D" + (f" with {length} entries" if length is not None else "")
+            raise StudentError(f"{what} must be a {want} array; yours has shape {a.shape}.")
+        if a.size > max_entries:
+            raise StudentError(f"{what} has {a.size} entries, more than the {max_entries} a "
+                               "texture here may hold; return a smaller array.")
+        a = a.astype(np.float64)
+        if not np.isfinite(a).all():
+            i = int(np.argmin(np.isfinite(a).reshape(len(a), -1).all(axis=1)))
+            raise StudentError(f"{what} contains NaN or Inf (first at index {i}): look for a "
+                               "division by zero or a power of a negative number.")
+        return a
+
+
+def check_files(lesson, submission: Path) -> tuple[Check | None, list[str]]:
+    if not submission.is_dir():
+        return Check("files", "files", "fail", 0.0, [
+            f"{submission} is not a folder. Pass the folder that holds your "
+            f"{', '.join(lesson.student_files)} (start from a copy of lessons/{lesson.id}/starter/)."]), \
+            list(lesson.student_files)
+    missing = [f for f in lesson.student_files if not (submission / f).is_file()]
+    if missing:
+        return Check("files", "files", "fail", 0.0, [
+            f"missing in {submission}: {', '.join(missing)}. Copy them from lessons/{lesson.id}/"
+            "starter/ and edit them there."]), missing
+    return None, []
+
+
+def render_submission(lesson, submission, scenes) -> dict:
+    """Render scenes with a submission's files (the solution for references and figures).
+
+    Raises StudentError or ShaderError with the first problem; used where a picture is wanted and
+    a partial result is no use.
+    """
+    submission = Path(submission)
+    file_check, missing = check_files(lesson, submission)
+    if file_check:
+        raise StudentError(file_check.messages[0])
+    py = [f for f in lesson.student_files if f.endswith(".py")]
+    run = sandbox.run(lesson, submission, scenes, py) if py else sandbox.StudentRun()
+    if run.fatal:
+        raise StudentError(run.fatal)
+    ctx = Context(lesson, submission, run, [])
+    render = lesson.hook("render")
+    return {sc.name: render(sc, ctx) for sc in scenes}
