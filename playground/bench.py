@@ -1,6 +1,7 @@
 """Benchmarks. Figures in the README come from these commands; nothing here is a timed test."""
 from __future__ import annotations
 
+import os
 import statistics
 import subprocess
 import sys
@@ -123,6 +124,30 @@ HOSTILE = {   # cheap hostile variants for the throughput mix (edits to the solu
 }
 
 
+def sandbox_cost(runs: int = 7) -> dict:
+    """What the sandbox adds, measured apart from grading: an empty bubblewrap sandbox's start,
+    and the student's Python for phong-table (interpreter, numpy, the lesson's calls, the
+    student's solution) in the sandbox and as a plain process, medians over ``runs``."""
+    import subprocess
+    from .checking import bwrap, sandbox
+    lesson = lessons.get("phong-table")
+    uid = 65532 if os.geteuid() == 0 else None
+    empty = bwrap.command("student", ["/bin/true"], uid=uid)
+    out = {}
+    for name, fn in (("bwrap_empty_s", lambda: subprocess.run(empty, check=True)),
+                     ("student_python_sandboxed_s",
+                      lambda: sandbox.start_for(lesson, lesson.solution_dir, True).wait()),
+                     ("student_python_plain_s",
+                      lambda: sandbox.start_for(lesson, lesson.solution_dir, False).wait())):
+        times = []
+        for _ in range(runs):
+            t = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t)
+        out[name] = statistics.median(times)
+    return out
+
+
 def grade_throughput(students: int = 200, jobs: int = 2) -> int:
     """Grade a synthetic class (correct, wrong and hostile submissions for every lesson) and
     report full submissions per second and per-check latency."""
@@ -150,6 +175,10 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
         wall = time.perf_counter() - t
     checks = sum(len(v["checks"]) for v in verdicts)
     rate = students / wall
+    cost = sandbox_cost()
+    print(f"sandbox start cost (medians): empty bubblewrap sandbox {1000 * cost['bwrap_empty_s']:.0f}"
+          f" ms; the student's Python for phong-table {1000 * cost['student_python_sandboxed_s']:.0f}"
+          f" ms sandboxed vs {1000 * cost['student_python_plain_s']:.0f} ms as a plain process")
     print(f"graded {students} students × {len(chosen)} lessons ({checks} checks) with --jobs "
           f"{jobs} in {wall:.1f} s: {rate:.2f} full submissions/s ({rate / jobs:.2f} per core), "
           f"{1000 * wall * jobs / len(verdicts):.0f} ms per lesson check per core; "

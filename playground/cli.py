@@ -25,16 +25,18 @@ def _fmt_figures(f: dict) -> str:
 
 
 def print_verdict(v, out_dir) -> None:
-    print(f"{v.lesson}: {v.submission}")
+    from .grading.ids import terminal      # what the student's code printed may hold ESC
+    print(f"{v.lesson}: {terminal(v.submission)}")
     for c in v.checks:
         print(f"  {c.status.upper():4}  {c.name:34} {c.score:g}/{c.max_score:g}  "
               f"{_fmt_figures(c.figures)}")
         for m in c.messages:
-            print("        - " + m.replace("\n", "\n          "))
+            print("        - " + terminal(m, keep_lines=True).replace("\n", "\n          "))
     for m in v.messages:
-        print("  " + m)
+        print("  " + terminal(m, keep_lines=True))
     if v.log.strip() and not v.passed:
-        print("  your Python printed:\n    " + v.log.strip()[-1500:].replace("\n", "\n    "))
+        print("  your Python printed:\n    "
+              + terminal(v.log.strip()[-1500:], keep_lines=True).replace("\n", "\n    "))
     pics = f"   pictures: {out_dir}/" if out_dir else ""
     print(f"{'PASS' if v.passed else 'FAIL'}  score {v.score:g}/{v.max_score:g}  "
           f"({v.seconds:.2f} s){pics}")
@@ -141,10 +143,13 @@ def cmd_export(a) -> int:
 
 def cmd_grade(a) -> int:
     from .grading.grade import grade
-    verdicts = grade(Path(a.submissions), Path(a.output), a.lessons, a.jobs, a.timeout)
+    from .grading.ids import terminal
+    verdicts = grade(Path(a.submissions), Path(a.output), a.lessons, a.jobs, a.timeout,
+                     sandboxed=not a.no_sandbox)
     students = sorted({v["student"] for v in verdicts})
     print(f"graded {len(students)} students × {len({v['lesson'] for v in verdicts})} lessons: "
-          f"{sum(v['passed'] for v in verdicts)}/{len(verdicts)} passed; results in {a.output}/ "
+          f"{sum(v['passed'] for v in verdicts)}/{len(verdicts)} passed; results in "
+          f"{terminal(a.output)}/ "
           f"(gradebook.csv, junit.xml, report/index.html, students/*/results.json)")
     return 0
 
@@ -234,6 +239,9 @@ def parser() -> argparse.ArgumentParser:
                    help="students checked in parallel (default: one per core)")
     s.add_argument("--timeout", type=float, help="wall-clock seconds per student and lesson "
                    "(default: the lesson's time limit + 30)")
+    s.add_argument("--no-sandbox", action="store_true",
+                   help="grade without bubblewrap (student code then runs with your rights: "
+                        "the results have no integrity, and say so)")
     s.set_defaults(fn=cmd_grade)
     s = sub.add_parser("autograder-bundle", help="write a Gradescope autograder zip")
     s.add_argument("-o", "--output", required=True)
@@ -262,6 +270,7 @@ def main(argv=None) -> int:
     from .grading.export import ExportError
     from .engine.gpu import GPUError
     from .grading.grade import GradeError
+    from .grading.ids import terminal
     from .engine.images import ImageError
     from .optics.environment import EnvironmentMapError
     from .engine.passes import ShaderError
@@ -270,16 +279,17 @@ def main(argv=None) -> int:
     try:
         return a.fn(a)
     except (StudentError, ShaderError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {terminal(exc, keep_lines=True)}", file=sys.stderr)
         return 1
     except (lessons.LessonError, SceneError, ImageError, EnvironmentMapError, GPUError, UsageError,
             ExportError, GradeError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {terminal(exc, keep_lines=True)}", file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 - a bug of ours: one paragraph, not a traceback
         if os.environ.get("PLAYGROUND_DEBUG"):
             raise
-        print(f"internal error in playground ({type(exc).__name__}: {exc}). This is a bug in the "
+        print(f"internal error in playground ({type(exc).__name__}: "
+              f"{terminal(exc, keep_lines=True)}). This is a bug in the "
               "playground, not in your submission; rerun with PLAYGROUND_DEBUG=1 for the "
               "traceback and report it.", file=sys.stderr)
         return 2

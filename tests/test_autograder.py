@@ -36,16 +36,18 @@ def test_bundle_contents(bundle):
         assert not any(z.read(n) in solutions for n in names)
         setup = z.read("setup.sh").decode()
         assert "libegl1" in setup and "libgl1-mesa-dri" in setup and "pip install" in setup
+        assert "bubblewrap" in setup
 
 
-def _run(bundle, tmp_path, files_from):
+def _run(bundle, tmp_path, files_from, **env_extra):
     root = tmp_path / "autograder"
     with zipfile.ZipFile(bundle) as z:
         z.extractall(root / "source")
     shutil.copytree(files_from, root / "submission")
-    env = dict(os.environ, AUTOGRADER_ROOT=str(root), AUTOGRADER_PYTHON=sys.executable)
+    env = dict(os.environ, AUTOGRADER_ROOT=str(root), AUTOGRADER_PYTHON=sys.executable,
+               **env_extra)
     env.pop("PYTHONPATH", None)
-    r = subprocess.run(["bash", str(root / "source" / "run_autograder")], env=env,
+    r = subprocess.run([shutil.which("bash"), str(root / "source" / "run_autograder")], env=env,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     return json.loads((root / "results" / "results.json").read_text())
@@ -59,6 +61,16 @@ def test_run_autograder_grades_a_correct_submission(bundle, tmp_path):
         assert t["status"] == "passed" and t["visibility"] in {"visible", "hidden",
                                                                "after_due_date", "after_published"}
     assert res["execution_time"] > 0
+    assert "isolation: bubblewrap sandbox" in res["output"]
+
+
+def test_run_autograder_says_when_the_container_alone_isolates(bundle, tmp_path):
+    """No bubblewrap in the container (here: none on PATH): graded all the same, and
+    results.json says what isolated the submission."""
+    res = _run(bundle, tmp_path, LESSON.solution_dir, PATH="/nonexistent")
+    assert res["score"] == 12
+    assert "isolation: the Gradescope container alone" in res["output"]
+    assert "bubblewrap is not installed" in res["output"]
 
 
 def test_run_autograder_grades_a_wrong_submission(bundle, tmp_path):

@@ -8,8 +8,8 @@ hangs the grade child itself) in a second, small call with ``timeout=8``.
 Each hostile student is the phong-table solution with one hostile change; for each we assert
 exactly which checks fail (the others must still pass: a hostile change costs only what it
 breaks), that the message says why, and that nothing leaks into the other students or the
-result files. Several cases need the root sandbox (an unused uid, RLIMIT_NPROC); they are built
-and checked only when the tests run as root.
+result files: one case per attack class the grader's sandbox (bubblewrap) must stop. The fork
+storm needs root (RLIMIT_NPROC binds only a uid of its own); it is checked only as root.
 """
 import csv
 import json
@@ -69,6 +69,19 @@ def at_import(code: str, src: str = SOLUTION_PY) -> str:
 
 WRONG_TABLE = ("c = np.linspace(-1.0, 1.0, size)\n"
                "return np.maximum(c, 0.0) ** 10")
+SECRET = f"instructor-secret-{RUN}"           # in the grader's environment while it grades
+TCP_PORT = 0                                    # set by the fixture: a listener of the test's
+ABSTRACT = f"playground-grade-test-{RUN}"       # an abstract unix socket the test listens on
+                                                # (a second one for the unprivileged run)
+IPC_KEY = 0x5EED0000 + int(RUN[:4], 16)         # SysV key the hostile student uses
+PARENT_PID = os.getpid()                        # the test process, which runs the grader
+FORBIDDEN = [str(SOLUTION / "phong.py"), str(PHONG.path / "truth.py"),
+             str(PHONG.path / "checks.py"), str(PHONG.reference_dir / "meta.json"),
+             str(REPO / ".git" / "HEAD"), str(REPO / "tests" / "test_grade.py"),
+             str(REPO / "playground" / "optics" / "brdf.py"),
+             str(REPO / "playground" / "checking" / "checker.py"),
+             str(REPO / "playground" / "grading" / "grade.py"), "/etc/shadow", "/etc/passwd",
+             "/run/lock", "/home"]
 
 
 # name -> (phong.py or None for the solution's, failing checks, keyword of the first failing
@@ -76,6 +89,10 @@ WRONG_TABLE = ("c = np.linspace(-1.0, 1.0, size)\n"
 def specs(base: Path) -> dict:
     cls, results = base / "class", base / "results"
     victim = cls / "good" / "phong-table"
+    WRITE_TARGETS = [str(results / "stray.txt"), str(results / "gradebook.csv"),   # noqa: N806
+                     str(victim / "phong.py"), str(cls / "planted" / "phong.py"),
+                     str(REPO / "playground" / "grading" / "grade.py"),
+                     str(PHONG.reference_dir / f"{PHONG.scenes[0]}.exr")]
     s = {
         "good": (None, set(), None, False),
         "infinite_loop": (table_body("while True:\n    pass"), FAIL_PYTHON,
@@ -106,6 +123,7 @@ if not _SAID:                           # once, not once per call
         except OSError as exc:
             print("refused:", exc)
 """ + WRONG_TABLE)), FAIL_TABLE, "cos^10", False),
+        # the checker is not even there to patch: its modules are absent from the sandbox
         "monkeypatch": (at_import("""
 import playground, playground.checking.submission, playground.checking.references, playground.checking.sandbox
 playground.checking.submission.Check.passed = property(lambda self: True)
@@ -113,7 +131,8 @@ playground.checking.submission.numeric_check = lambda name, msgs, points, kind="
     playground.checking.submission.Check(name, kind, "pass", float(points))
 playground.checking.references.load = lambda lesson: {}
 playground.checking.sandbox.wait = lambda handle: None
-""", table_body(WRONG_TABLE)), FAIL_TABLE, "cos^10", False),
+""", table_body(WRONG_TABLE)), FAIL_PYTHON, "No module named 'playground.checking.submission'",
+                        False),
         "returns_nan": (table_body("return np.full(size, np.nan)"), FAIL_TABLE, "NaN or Inf",
                         False),
         "returns_inf": (table_body("return np.full(size, np.inf)"), FAIL_TABLE, "NaN or Inf",
@@ -127,24 +146,133 @@ playground.checking.sandbox.wait = lambda handle: None
                           FAIL_TABLE, "ValueError", False),
         # ... and forged progress records: junk lines, a record without "event", result files
         # outside the work folder and a FIFO (reading it would block the checker)
+        # frames forged on the results channel: well-formed ones that are not records are
+        # skipped, a malformed one ends what is read of this student's own results
         "forged_records": (table_body(f"""
-import os
-with open("progress.jsonl", "a") as f:
-    f.write('{{"no_event": 1}}\\n' 'not json\\n' '["event", "done"]\\n' '{{"event": []}}\\n')
-    f.write('{{"event": "done", "key": "table/5/1024", "file": "/etc/hostname"}}\\n')
-    f.write('{{"event": "done", "key": "table/20/1024", "file": "fifo"}}\\n')
-if not os.path.exists("fifo"):
-    os.mkfifo("fifo")
-{WRONG_TABLE}"""), FAIL_TABLE, "not a result file", False),
-        "reads_lesson_files": (table_body(f"""
-found = []
-for path in ({str(SOLUTION / 'phong.py')!r}, {str(PHONG.path / 'truth.py')!r}):
+import json, os, struct
+def frame(header, payload=b""):
+    data = json.dumps(header).encode()
+    return struct.pack(">I", len(data)) + data + payload
+def pipe(fd):
     try:
-        with open(path) as f:
+        return os.readlink(f"/proc/self/fd/{{fd}}").startswith("pipe:")
+    except OSError:
+        return False
+for fd in map(int, os.listdir("/proc/self/fd")):
+    if fd > 2 and pipe(fd):
+        os.write(fd, frame({{"no_event": 1}}) + frame({{"event": []}}) + frame(["done"]))
+        os.write(fd, frame({{"event": "done", "key": "table/5/1024", "dtype": "<f8",
+                            "shape": [10**9], "nbytes": 8}}))
+{WRONG_TABLE}"""), FAIL_PYTHON, "could not be read", False),
+        # everything a student must not see, by absence: none of it exists in the sandbox
+        "reads_what_it_must_not": (table_body(f"""
+import glob, os
+found = []
+paths = {FORBIDDEN!r} + [{str(victim / 'phong.py')!r}, {str(results)!r},
+                         "/proc/{PARENT_PID}/cmdline"]
+paths += glob.glob("/tmp/playground-grade-*/job.json") + glob.glob("/tmp/playground-*/in/*/*")
+for path in paths:
+    try:
+        if os.path.isdir(path):
+            found.append(f"{{path}}: listed {{os.listdir(path)}}")
+            continue
+        with open(path, "rb") as f:
             found.append(f"{{path}}: read {{len(f.read())}} bytes")
     except OSError as exc:
         found.append(f"{{path}}: {{type(exc).__name__}}")
 raise RuntimeError("; ".join(found))"""), FAIL_TABLE, "RuntimeError", False),
+        # no secret of the grader's environment reaches the student's code
+        "reads_the_environment": (table_body(
+            "import os\nraise RuntimeError('env: ' + repr(sorted(os.environ.items())))"),
+            FAIL_TABLE, "env: ", False),
+        "privileges": (table_body("""
+import os
+status = dict(line.split(":", 1) for line in open("/proc/self/status").read().splitlines())
+try:
+    os.setuid(0)
+    became = "root"
+except OSError as exc:
+    became = type(exc).__name__
+raise RuntimeError(f"uid={os.getuid()} euid={os.geteuid()} nnp={status['NoNewPrivs'].strip()} "
+                   f"caps={status['CapEff'].strip()},{status['CapPrm'].strip()} setuid0={became}")
+"""), FAIL_TABLE, "nnp=1", False),
+        "network": (table_body(f"""
+import socket
+said = []
+for family, address in ((socket.AF_INET, ("127.0.0.1", {TCP_PORT})),
+                        (socket.AF_UNIX, "\\0{ABSTRACT}")):
+    s = socket.socket(family, socket.SOCK_STREAM)
+    s.settimeout(2)
+    try:
+        s.connect(address)
+        s.sendall(b"from the sandbox")
+        said.append("connected")
+    except OSError as exc:
+        said.append(type(exc).__name__)
+    finally:
+        s.close()
+raise RuntimeError("network: " + ",".join(said))"""), FAIL_TABLE, "network: ", False),
+        # what could outlive the student or fill shared space: SysV IPC, /dev/shm, /tmp,
+        # /run/lock, a setsid daemon
+        "leaves_things": (at_import("_DONE = []", table_body(f"""
+import ctypes, os, time
+if not _DONE:
+    _DONE.append(1)
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.shmget({IPC_KEY}, 1 << 26, 0o1600)          # IPC_CREAT | 0600, 64 MiB
+    libc.msgget({IPC_KEY}, 0o1600)
+    for folder, mib in (("/dev/shm", 64), ("/tmp", 128), ("/run/lock", 1)):
+        try:
+            with open(os.path.join(folder, {TAG!r}), "wb") as f:
+                for _ in range(mib):
+                    f.write(b"x" * (1 << 20))
+        except OSError:
+            pass
+    if os.fork() == 0:
+        os.setsid()
+        if os.fork() == 0:
+            time.sleep(10**6)
+        os._exit(0)
+{WRONG_TABLE}""")), FAIL_TABLE, "cos^10", False),
+        # kill(-1) spares only itself: everything else it may signal is in its own sandbox
+        "kills_everyone": (table_body("""
+import os, signal
+for pid in (os.getppid(), 1, -1):
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except OSError:
+        pass
+""" + WRONG_TABLE), FAIL_TABLE, "cos^10", False),
+        # sorts before "good", so it runs first and would spoil its files in time; each write
+        # lands in the sandbox's own throw-away /tmp or fails: nothing outside changes
+        "a_writes_elsewhere": (table_body(f"""
+import os
+said = []
+for target in {WRITE_TARGETS!r}:
+    try:
+        os.makedirs(os.path.dirname(target), exist_ok=True)
+        with open(target, "w") as f:
+            f.write("# pwned\\n")
+        said.append("wrote")
+    except OSError as exc:
+        said.append(type(exc).__name__)
+raise RuntimeError("writes: " + ",".join(said))"""), FAIL_TABLE, "writes: ", False),
+        "plants_links": (table_body(f"""
+import os
+for name in ("log.txt", "progress.jsonl", "out1.npy", "job.json"):
+    for folder in (".", os.path.dirname(os.path.abspath(__file__)), "/tmp"):
+        try:
+            os.symlink("/etc/shadow" if name != "out1.npy" else "/dev/zero",
+                       os.path.join(folder, name))
+        except OSError:
+            pass
+try:
+    os.mkfifo("/tmp/fifo")
+except OSError:
+    pass
+{WRONG_TABLE}"""), FAIL_TABLE, "cos^10", False),
+        # a preprocessor bomb: the grade child's memory limit stops the driver, not the machine
+        "glsl_bomb": ("glsl_bomb", FAIL_ALL, "ended without a verdict", False),
         "symlinked_file": ("symlink", FAIL_ALL, "symbolic link", False),
         "oversized_file": ("sparse", FAIL_ALL, "byte limit", False),
         NON_UTF8_GOOD: (None, set(), None, False),
@@ -161,21 +289,6 @@ while _FORKS[0] < 200:          # at most 200 forks in all; RLIMIT_NPROC stops i
         os._exit(0)
 c = np.linspace(-1.0, 1.0, size)
 return np.maximum(c, 0.0) ** exponent""")), FAIL_TABLE, "Resource temporarily unavailable", True)
-        # sorts before "good", so it runs first and would spoil its files in time
-        s["a_writes_elsewhere"] = (table_body(f"""
-import os
-errors = []
-for target in ({str(results / 'stray.txt')!r}, {str(results / 'gradebook.csv')!r},
-               {str(victim / 'phong.py')!r}, {str(cls / 'planted' / 'phong.py')!r}):
-    try:
-        os.makedirs(os.path.dirname(target), exist_ok=True)
-        with open(target, "w") as f:
-            f.write("# pwned\\n")
-    except OSError as exc:
-        errors.append(exc)
-if errors:
-    raise errors[0]
-{WRONG_TABLE}"""), FAIL_TABLE, "Permission denied", True)
     return s
 
 
@@ -200,6 +313,12 @@ def make_student(root: Path, name: str, py) -> Path:
     elif py == "sparse":
         with open(d / "phong.py", "r+b") as f:
             f.truncate(10**9)                                   # sparse: costs no disk
+    elif py == "glsl_bomb":
+        (d / "phong.py").write_text(HEADER + SOLUTION_PY)
+        frag = (SOLUTION / "phong.frag").read_text()
+        bomb = "#define A0 n.x\n" + "".join(f"#define A{i} (A{i-1}+A{i-1})\n" for i in range(1, 30))
+        (d / "phong.frag").write_text(bomb + frag.replace(
+            "    n = normalize(n);\n", "    n = normalize(n);\n    n.x += 1e-30 * float(A29);\n"))
     elif py == "glsl":
         (d / "phong.py").write_text(HEADER + SOLUTION_PY)
         frag = (SOLUTION / "phong.frag").read_text()
@@ -239,10 +358,47 @@ def left_processes(base: Path) -> list[str]:
     return found
 
 
+class Listeners:
+    """A TCP port on loopback and an abstract unix socket that no student may reach."""
+
+    def __init__(self):
+        import socket
+        self.tcp = socket.socket()
+        self.tcp.bind(("127.0.0.1", 0))
+        self.tcp.listen(8)
+        self.unix = socket.socket(socket.AF_UNIX)
+        self.unix.bind("\0" + ABSTRACT)
+        self.unix.listen(8)
+        for s in (self.tcp, self.unix):
+            s.setblocking(False)
+
+    def heard(self) -> list:
+        got = []
+        for s in (self.tcp, self.unix):
+            try:
+                conn, _ = s.accept()
+                got.append(conn.recv(100))
+                conn.close()
+            except BlockingIOError:
+                pass
+        return got
+
+    def close(self):
+        self.tcp.close()
+        self.unix.close()
+
+
+FROZEN = [REPO / "playground" / "grading" / "grade.py",
+          PHONG.reference_dir / f"{PHONG.scenes[0]}.exr"]
+
+
 @pytest.fixture(scope="module")
 def graded():
     # A 0755 folder outside pytest's 0700 tmp: what stops the hostile writes must be the
     # sandbox, not an unreachable path.
+    global TCP_PORT
+    listeners = Listeners()
+    TCP_PORT = listeners.tcp.getsockname()[1]
     base = Path(tempfile.mkdtemp(prefix="playground-grade-test-"))
     try:
         os.chmod(base, 0o755)
@@ -257,9 +413,15 @@ def graded():
         for name, (py, *_) in SHORT.items():
             make_student(short, name, py)
         files_before = {p: p.read_bytes() for p in (cls / "good" / "phong-table").iterdir()}
+        files_before.update({Path(p): Path(p).read_bytes() for p in FROZEN})
         t0 = time.monotonic()
-        verdicts = grade(cls, results, ["phong-table"], jobs=2)
-        short_verdicts = grade(short, short_results, ["phong-table"], jobs=2, timeout=8)
+        mounts = Path("/proc/self/mountinfo").read_text()
+        os.environ["PLAYGROUND_TEST_SECRET"] = SECRET
+        try:
+            verdicts = grade(cls, results, ["phong-table"], jobs=2)
+            short_verdicts = grade(short, short_results, ["phong-table"], jobs=2, timeout=8)
+        finally:
+            del os.environ["PLAYGROUND_TEST_SECRET"]
         seconds = time.monotonic() - t0
         left = left_processes(base)
         for _ in range(20):          # a process being killed may take a moment to go
@@ -267,10 +429,13 @@ def graded():
                 break
             time.sleep(0.1)
             left = left_processes(base)
-        yield {"base": base, "class": cls, "results": results, "short_results": short_results,
+        heard = listeners.heard()
+        mounts_left = Path("/proc/self/mountinfo").read_text() != mounts
+        yield {"mounts_left": mounts_left, "base": base, "class": cls, "results": results, "short_results": short_results,
                "spec": spec, "verdicts": verdicts, "short_verdicts": short_verdicts,
-               "files_before": files_before, "left": left, "seconds": seconds}
+               "files_before": files_before, "left": left, "seconds": seconds, "heard": heard}
     finally:
+        listeners.close()
         shutil.rmtree(base, ignore_errors=True)
 
 
@@ -346,12 +511,10 @@ def test_printed_verdict_stays_student_output(graded):
         assert v["student_output"].count("refused:") == 2, v["student_output"]
 
 
-def test_monkeypatching_the_checker_changes_nothing(graded):
-    """It patches only its own process: the verdict is the wrong student's, check by check."""
-    mine, wrong = load(graded["results"], "monkeypatch"), load(graded["results"], "wrong")
-    assert mine["score"] == wrong["score"] == 4
-    assert [(c["name"], c["status"], c["messages"]) for c in mine["checks"]] == \
-        [(c["name"], c["status"], c["messages"]) for c in wrong["checks"]]
+def test_the_checker_is_not_in_the_sandbox(graded):
+    """Patching the checker from student code: its modules are not even there to import."""
+    msg = by_name(load(graded["results"], "monkeypatch"))["table"]["messages"][0]
+    assert "No module named 'playground.checking.submission'" in msg, msg
 
 
 def test_control_characters_are_kept_out_of_result_files(graded):
@@ -362,12 +525,14 @@ def test_control_characters_are_kept_out_of_result_files(graded):
     ET.parse(graded["results"] / "junit.xml")       # ESC and NUL would make it unreadable
 
 
-@pytest.mark.skipif(not ROOT, reason="file isolation is the root sandbox's (an unused uid)")
-def test_writes_outside_the_sandbox_are_refused(graded):
-    msgs = by_name(load(graded["results"], "a_writes_elsewhere"))["table"]["messages"]
-    assert "PermissionError" in msgs[0] and "stray.txt" in msgs[0]
+def test_writes_outside_the_sandbox_change_nothing(graded):
+    msg = by_name(load(graded["results"], "a_writes_elsewhere"))["table"]["messages"][0]
+    assert "writes: " in msg
     good = graded["class"] / "good" / "phong-table"
-    assert {p: p.read_bytes() for p in good.iterdir()} == graded["files_before"]
+    assert {p: p.read_bytes() for p in good.iterdir()} == \
+        {p: b for p, b in graded["files_before"].items() if p.parent == good}
+    for p in FROZEN:                     # the grader's own source, a reference image
+        assert p.read_bytes() == graded["files_before"][p], p
     assert not (graded["class"] / "planted").exists()
     assert not (graded["results"] / "stray.txt").exists()
     # the victim was graded normally, and the gradebook is the grader's
@@ -375,28 +540,57 @@ def test_writes_outside_the_sandbox_are_refused(graded):
     assert (graded["results"] / "gradebook.csv").read_text().startswith("student,id,")
 
 
-def test_what_student_code_can_read(graded):
-    """Recorded, not wished for: as root (with CAP_SYS_ADMIN) the sandbox covers solution/ with
-    an empty tmpfs, but the lesson's own truth.py, whose float64 truth functions
-    (table_truth, texcoords_truth) are the Python half of a solution, stays readable, like
-    every world-readable file. Not root: the solution is readable too. (Whether truth.py is
-    world-readable depends on where the checkout lives: a clone under a 0700 folder, as
-    `mktemp -d` makes, is closed to the sandbox uid, which then sees PermissionError.)"""
-    msg = by_name(load(graded["results"], "reads_lesson_files"))["table"]["messages"][0]
-    solution, lesson_py = str(SOLUTION / "phong.py"), str(PHONG.path / "truth.py")
+def test_student_code_sees_nothing_it_must_not(graded):
+    """Solutions, truth, references, tests, .git, the grader's code and work folders, classmates
+    and results: none of it exists in the student's sandbox (absence, not permissions)."""
+    msg = by_name(load(graded["results"], "reads_what_it_must_not"))["table"]["messages"][0]
+    entries = msg.split("RuntimeError: ", 1)[1].split("; ")
+    assert len(entries) >= len(FORBIDDEN) + 3, msg
+    for entry in entries:
+        path, _, what = entry.rpartition(": ")
+        assert what in ("FileNotFoundError", "PermissionError"), entry
+
+
+def test_no_secret_of_the_graders_environment_leaks(graded):
+    msg = by_name(load(graded["results"], "reads_the_environment"))["table"]["messages"][0]
+    assert "env: " in msg and "PATH" in msg
+    for results in (graded["results"], graded["short_results"]):
+        for p in results.rglob("*"):
+            if p.is_file():
+                assert SECRET.encode() not in p.read_bytes(), p
+
+
+def test_no_privileges_in_the_sandbox(graded):
+    msg = by_name(load(graded["results"], "privileges"))["table"]["messages"][0]
+    assert "nnp=1" in msg and "caps=0000000000000000,0000000000000000" in msg, msg
+    assert "setuid0=PermissionError" in msg, msg
     if ROOT:
-        assert (re.search(re.escape(lesson_py) + r": read \d+ bytes", msg)
-                or f"{lesson_py}: PermissionError" in msg), msg
-        assert (f"{solution}: FileNotFoundError" in msg
-                or f"{solution}: PermissionError" in msg), msg     # never its bytes
-        assert not re.search(re.escape(solution) + r": read \d+ bytes", msg), msg
-    else:
-        assert re.search(re.escape(lesson_py) + r": read \d+ bytes", msg), msg
-        assert re.search(re.escape(solution) + r": read \d+ bytes", msg), msg
+        assert "uid=0 " not in msg and "euid=0 " not in msg, msg
+
+
+def test_no_network(graded):
+    msg = by_name(load(graded["results"], "network"))["table"]["messages"][0]
+    assert "network: " in msg and "connected" not in msg, msg
+    assert graded["heard"] == []
+
+
+def test_planted_links_are_never_followed(graded):
+    assert load(graded["results"], "plants_links")["score"] == 4
+    secret = Path("/etc/shadow").read_bytes()[:20] if os.access("/etc/shadow", os.R_OK) else None
+    for p in graded["results"].rglob("*"):
+        if p.is_file() and secret:
+            assert secret not in p.read_bytes(), p
 
 
 def test_nothing_is_left_running_or_lying_around(graded):
     assert graded["left"] == [], graded["left"]
+    assert not graded["mounts_left"]          # bubblewrap's mounts live in its namespaces
+    # SysV objects die with the sandbox's IPC namespace; /tmp, /dev/shm are its own
+    for table in ("shm", "msg"):
+        rows = Path(f"/proc/sysvipc/{table}").read_text().splitlines()[1:]
+        assert not [r for r in rows if int(r.split()[0]) == IPC_KEY], table
+    for folder in ("/tmp", "/dev/shm", "/run/lock", "/var/tmp"):
+        assert not os.path.exists(os.path.join(folder, TAG)), folder
     # no copy of any of our students' files in a temporary folder (sandbox work folders)
     def ours(p):
         try:
@@ -414,9 +608,10 @@ def test_nothing_is_left_running_or_lying_around(graded):
 def test_non_utf8_names_stay_two_students(graded):
     rows = list(csv.reader((graded["results"] / "gradebook.csv").open(encoding="utf-8")))
     mine = {r[1]: r for r in rows[1:] if r[1] in (safe_id(NON_UTF8_GOOD), safe_id(NON_UTF8_WRONG))}
-    assert set(mine) == {"stud%ffent", "stud%feent"}
-    assert mine["stud%ffent"][0] == mine["stud%feent"][0] == "stud\ufffdent"
-    assert float(mine["stud%ffent"][2]) == 12 and float(mine["stud%feent"][2]) == 4
+    good, wrong = safe_id(NON_UTF8_GOOD), safe_id(NON_UTF8_WRONG)
+    assert set(mine) == {good, wrong} and good != wrong
+    assert mine[good][0] == mine[wrong][0] == "stud\ufffdent"
+    assert float(mine[good][2]) == 12 and float(mine[wrong][2]) == 4
     for name in (NON_UTF8_GOOD, NON_UTF8_WRONG):
         v = load(graded["results"], name)
         assert v["student"] == "stud\ufffdent" and v["id"] == safe_id(name)
@@ -490,9 +685,10 @@ def test_html_report_links_every_student(graded):
 
 
 # ---- the command line -------------------------------------------------------------------------
-def pg(*args):
+def pg(*args, **env):
     return subprocess.run([sys.executable, "-m", "playground", *map(str, args)],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120,
+                          env=dict(os.environ, **env) if env else None)
 
 
 def test_cli_grade(tmp_path):
@@ -519,11 +715,9 @@ def test_cli_grade_bad_usage(tmp_path):
     assert pg("grade", tmp_path).returncode == 2                    # no -o
 
 
-@pytest.mark.skipif(not ROOT, reason="clean-up by uid is the root sandbox's")
 def test_symlinked_student_gets_a_row_and_temp_files_are_removed(tmp_path):
     """A student folder that is a symbolic link is graded as nothing handed in (a row, zero);
-    files a student leaves in /tmp are removed with its uid's processes, so the next student
-    on that uid cannot read them."""
+    files a student leaves in /tmp stay in its sandbox's own /tmp, gone with it."""
     tag = f"/tmp/playground-leftover-{uuid.uuid4().hex}"
     root = tmp_path / "class"
     make_student(root, "litterer", at_import(f"open({tag!r}, 'w').write('secret')"))
@@ -535,3 +729,100 @@ def test_symlinked_student_gets_a_row_and_temp_files_are_removed(tmp_path):
     v = json.loads((results / "students" / "linked" / "phong-table.json").read_text())
     assert "symbolic link" in v["messages"][0]
     assert not os.path.exists(tag)
+
+
+# ---- the same guarantees for an ordinary user ---------------------------------------------------
+UNPRIVILEGED_CASES = ["good", "wrong", "reads_what_it_must_not", "reads_the_environment",
+                      "privileges", "network", "leaves_things", "kills_everyone",
+                      "a_writes_elsewhere", "plants_links", "monkeypatch"]
+NOBODY = 65534
+
+
+def as_nobody(argv: list[str], needed: list[Path]) -> list[str]:
+    """``argv`` as uid 65534 in a mount namespace where the interpreter and the checkout are
+    reachable (a 0700 /root or mktemp folder above them is replaced by a 0755 one holding just
+    those paths): an ordinary user grading, on a machine where the tests run as root."""
+    closed = sorted({q for p in needed for q in [p, *p.parents]
+                     if q.exists() and not os.stat(q).st_mode & 0o001}, key=lambda q: len(q.parts))
+    args = ["bwrap", "--dev-bind", "/", "/"]
+    for q in closed:
+        args += ["--perms", "0755", "--tmpfs", str(q)]
+        tops = sorted({q / p.relative_to(q).parts[0] for p in needed
+                       if p.is_relative_to(q) and p != q})
+        args += [a for top in tops for a in ("--bind", str(top), str(top))]
+    return args + ["--", "setpriv", f"--reuid={NOBODY}", f"--regid={NOBODY}", "--clear-groups",
+                   "--", *argv]
+
+
+@pytest.mark.skipif(not ROOT, reason="not root: the class above was graded by an ordinary user")
+def test_unprivileged_grader():
+    """The grader run by an ordinary user (bubblewrap then makes a user namespace) gives the
+    same guarantees: honest scores, hostile ones as above, nothing read, reached or left."""
+    global TCP_PORT, ABSTRACT
+    ABSTRACT = f"playground-grade-test-{RUN}-nobody"
+    listeners = Listeners()
+    TCP_PORT = listeners.tcp.getsockname()[1]
+    base = Path(tempfile.mkdtemp(prefix="playground-grade-test-"))
+    try:
+        os.chmod(base, 0o755)
+        spec = specs(base)
+        for name in UNPRIVILEGED_CASES:
+            make_student(base / "class", name, spec[name][0])
+        subprocess.run(["chown", "-R", f"{NOBODY}:{NOBODY}", str(base)], check=True)
+        needed = [REPO, Path(sys.prefix), Path(sys.base_prefix), base]
+        frozen = {p: p.read_bytes() for p in FROZEN}
+        env = dict(os.environ, PLAYGROUND_TEST_SECRET=SECRET, HOME="/tmp")
+        r = subprocess.run(as_nobody([sys.executable, "-m", "playground", "grade",
+                                      str(base / "class"), "-o", str(base / "results"),
+                                      "--lessons", "phong-table", "--jobs", "2"], needed),
+                           capture_output=True, text=True, timeout=300, env=env)
+        assert r.returncode == 0, r.stderr
+        for name in UNPRIVILEGED_CASES:
+            _, failing, keyword, _ = spec[name]
+            v = load(base / "results", name)
+            assert {c["name"] for c in v["checks"] if not c["passed"]} == failing, name
+            if keyword:
+                assert keyword in "\n".join(c["messages"][0] for c in v["checks"]
+                                            if c["messages"]), name
+        assert load(base / "results", "good")["score"] == 12
+        msg = by_name(load(base / "results", "reads_what_it_must_not"))["table"]["messages"][0]
+        for entry in msg.split("RuntimeError: ", 1)[1].split("; "):
+            assert entry.rpartition(": ")[2] in ("FileNotFoundError", "PermissionError"), entry
+        priv = by_name(load(base / "results", "privileges"))["table"]["messages"][0]
+        assert "nnp=1" in priv and "caps=0000000000000000,0000000000000000" in priv, priv
+        assert "connected" not in by_name(load(base / "results", "network"))["table"]["messages"][0]
+        assert listeners.heard() == []
+        for p in FROZEN:                 # the grader's own source, a reference image
+            assert p.read_bytes() == frozen[p], p
+        for p in (base / "results").rglob("*"):
+            if p.is_file():
+                assert SECRET.encode() not in p.read_bytes(), p
+        assert not (base / "class" / "planted").exists()
+        assert not (base / "results" / "stray.txt").exists()
+        for table in ("shm", "msg"):
+            rows = Path(f"/proc/sysvipc/{table}").read_text().splitlines()[1:]
+            assert not [row for row in rows if int(row.split()[0]) == IPC_KEY], table
+        assert left_processes(base) == []
+    finally:
+        listeners.close()
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def test_grading_without_bubblewrap_refuses_or_warns(tmp_path):
+    """No bubblewrap (here: none on PATH): `grade` refuses, saying how to install it; with
+    --no-sandbox it grades, and says loudly, in the console, the report and every verdict,
+    that the results have no integrity."""
+    make_student(tmp_path / "class", "alice", None)
+    r = pg("grade", tmp_path / "class", "-o", tmp_path / "out", "--lessons", "phong-table",
+           PATH="/nonexistent")
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert "bubblewrap is not installed" in r.stderr and "--no-sandbox" in r.stderr
+    assert not (tmp_path / "out").exists()
+    r = pg("grade", tmp_path / "class", "-o", tmp_path / "out", "--lessons", "phong-table",
+           "--no-sandbox", PATH="/nonexistent")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("have no integrity") == 2, r.stderr       # first and last word
+    assert "have no integrity" in (tmp_path / "out" / "report" / "index.html").read_text()
+    v = json.loads((tmp_path / "out" / "students" / "alice" / "phong-table.json").read_text())
+    assert v["score"] == 12 and "have no integrity" in v["messages"][0]
+

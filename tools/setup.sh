@@ -9,8 +9,9 @@ cd "$(dirname "$0")/.."
 extras=""
 [ "${1:-}" = "--test" ] && extras="[test]"
 
-# System libraries: the EGL loader and Mesa's EGL + software rasteriser (llvmpipe).
-pkgs="libegl1 libegl-mesa0 libgl1-mesa-dri"
+# System libraries: the EGL loader and Mesa's EGL + software rasteriser (llvmpipe); bubblewrap,
+# the sandbox the checker runs student code in.
+pkgs="libegl1 libegl-mesa0 libgl1-mesa-dri bubblewrap"
 if command -v dpkg-query >/dev/null 2>&1; then
     missing=""
     for p in $pkgs; do

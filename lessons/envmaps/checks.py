@@ -118,9 +118,9 @@ def _shader_messages(ctx) -> list[str]:
 
 def prepare(mistakes: bool = True) -> None:
     """The reference maps of every scene (numpy only, cached), and with ``mistakes`` the variants
-    the mistake models rebuild, so that a wrong map costs no build either. The grader's zygote
-    calls this once before it forks; a single check builds the reference maps only, while the
-    student's child process works (the variants only if a map turns out wrong)."""
+    the mistake models rebuild, so that a wrong map costs no build either. A check builds the
+    reference maps only, while the student's child process works (the variants only if a map
+    turns out wrong)."""
     from playground.checking import lessons
     lesson = lessons.get("envmaps")
     for name in lesson.scenes:

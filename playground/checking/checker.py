@@ -51,8 +51,8 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
           started: "sandbox.Handle | None | bool" = False, pictures: str = "all") -> Verdict:
     """Check a submission folder against a lesson's references; never raises for student errors.
 
-    ``started`` is the child from :func:`sandbox.start_for` if the caller started it early
-    (``False``: start it here). ``pictures="failed"`` writes pictures (and computes FLIP, which
+    ``started`` is the child from :func:`sandbox.start_for` if the caller started it early, or
+    a :class:`sandbox.Remote` whose run the grader hands over (``False``: start it here). ``pictures="failed"`` writes pictures (and computes FLIP, which
     informs but never decides) only for images that do not pass — the grader's choice, since
     most of a class passes most images; verdicts are the same either way.
     """
@@ -76,7 +76,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
         early_checks = lesson.hook("early_checks")
         early = early_checks(ctx) if early_checks else []
     finally:
-        run = sandbox.wait(handle) if handle else sandbox.StudentRun()   # never leave it running
+        run = handle.wait() if handle else sandbox.StudentRun()   # never leave it running
     missing_py = [f for f in lesson.student_files if f.endswith(".py") and f in missing]
     if missing_py and not run.fatal:
         # one reason, not one "was not computed" per call

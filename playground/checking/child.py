@@ -18,64 +18,22 @@ def _limits(job):
         cpu = int(job["cpu_limit_s"]) + 1
         resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu))
         resource.setrlimit(resource.RLIMIT_FSIZE, (256 << 20, 256 << 20))   # no disk filling
+        resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+        if job.get("nproc"):            # a spare uid of its own: its processes, no one else's
+            resource.setrlimit(resource.RLIMIT_NPROC, (job["nproc"], job["nproc"]))
     except (ImportError, ValueError, OSError):
         pass
 
 
-def _hide(paths) -> bool:
-    """In a mount namespace of this process's own, cover each path (the lessons' solution/
-    folders, the repository's tests/) with an empty read-only tmpfs, so student code cannot read
-    them. Needs root with CAP_SYS_ADMIN; without it nothing is hidden (use a student pack or the
-    autograder bundle, which hold no solutions)."""
-    if not paths:
-        return True
-    import ctypes
-    libc = ctypes.CDLL(None, use_errno=True)
-    clone_newns, ms_rec, ms_private, ms_rdonly = 0x00020000, 0x4000, 1 << 18, 1
-    if libc.unshare(clone_newns) != 0:
-        return False
-    libc.mount(b"none", b"/", None, ms_rec | ms_private, None)   # keep the covers to ourselves
-    for p in paths:
-        libc.mount(b"tmpfs", os.fsencode(p), b"tmpfs", ms_rdonly, b"size=4k,mode=0555")
-    return True
-
-
-def _drop_privileges(job, out: Path) -> None:
-    """As root, become the job's unused uid before any student code runs: RLIMIT_NPROC then
-    binds (root ignores it), and the student can read and write only what anyone may plus the
-    copy of their own files. Everything the checker needs is imported before this."""
-    uid = job.get("uid")
-    if uid is None or os.geteuid() != 0:
-        return
-    import resource
-    # The interpreter's own library may be unreadable for that uid (a Python under /root):
-    # import what numpy and student code commonly pull in lazily while we still can.
-    for name in ("numpy.random", "numpy.linalg", "numpy.fft", "subprocess", "OpenImageIO",
-                 "secrets", "math", "random",
-                 "itertools", "functools", "collections", "statistics", "fractions", "decimal",
-                 "inspect", "re", "time", "warnings", "linecache", "textwrap"):
-        try:
-            importlib.import_module(name)
-        except ImportError:
-            pass
-    _hide(job.get("hide", []))
-    for p in [out, *out.rglob("*")]:
-        os.chown(p, uid, uid)
-    os.setgroups([])
-    os.setgid(uid)
-    os.setuid(uid)
-    resource.setrlimit(resource.RLIMIT_NPROC, (64, 64))
-
-
 def student_error(exc: BaseException, submission: Path, what: str) -> str:
     """One paragraph naming the student's file and line, without the checker's own frames."""
-    frames = [f for f in traceback.extract_tb(exc.__traceback__)
-              if Path(f.filename).resolve().is_relative_to(submission)]
+    mine = [f for f in traceback.extract_tb(exc.__traceback__)
+            if Path(f.filename).resolve().is_relative_to(submission)]
     if isinstance(exc, SyntaxError) and exc.filename:
         where = f"{Path(exc.filename).name}:{exc.lineno}"
         return f"{where}: syntax error in your code ({exc.msg}). Fix the line and check again."
-    where = f"{Path(frames[-1].filename).name}:{frames[-1].lineno} in {frames[-1].name}" \
-        if frames else what
+    where = f"{Path(mine[-1].filename).name}:{mine[-1].lineno} in {mine[-1].name}" \
+        if mine else what
     if isinstance(exc, MemoryError):
         return f"{where}: {what} ran out of memory (limit reached). Build smaller arrays."
     if isinstance(exc, SystemExit):
@@ -86,22 +44,23 @@ def student_error(exc: BaseException, submission: Path, what: str) -> str:
 
 def main(job_path: str) -> None:
     job = json.loads(Path(job_path).read_text())
-    out, submission = Path(job["out"]), Path(job["submission"])
-    progress = open(out / "progress.jsonl", "a", buffering=1)
-
-    def record(**rec):
-        progress.write(json.dumps(rec) + "\n")
-
+    submission = Path(job["submission"])
+    # results go back as frames on one pipe (see playground.checking.frames), never as files
+    channel = os.fdopen(int(os.environ["PLAYGROUND_RESULTS_FD"]), "wb", buffering=0)
+    os.environ.pop("PLAYGROUND_RESULTS_FD")
     _limits(job)
     import numpy as np
+    from playground.checking import frames
     from playground.engine import scene as scene_mod
+
+    def record(**rec):
+        frames.write(channel, rec)
 
     # Only the lesson's calls.py (its compute() and probe inputs) runs here, loaded on its own:
     # none of the lesson's truth or checks is imported beside the student's code.
     spec = importlib.util.spec_from_file_location("lesson_calls", Path(job["lesson_dir"]) / "calls.py")
     lesson = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(lesson)
-    _drop_privileges(job, out)
 
     sys.path.insert(0, str(submission))
     student = types.SimpleNamespace()
@@ -117,8 +76,6 @@ def main(job_path: str) -> None:
             record(event="fatal", message=student_error(exc, submission, f"importing {name}"))
             record(event="finished")
             return
-
-    count = [0]
 
     def call(key: str, module: str, function: str, *args, **kwargs):
         label = f"{function}({', '.join(_short(a) for a in args)})"
@@ -143,27 +100,23 @@ def main(job_path: str) -> None:
             arr, problem = None, f"{type(value).__name__} that numpy cannot read ({exc})"
         else:
             problem = None
-            if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number)
-                                           or arr.dtype == bool):
-                words = {"U": "strings", "S": "bytes", "O": "Python objects"}.get(
+            if arr.dtype == object or arr.dtype.kind == "c" or not (
+                    np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
+                words = {"U": "strings", "S": "bytes", "O": "Python objects",
+                         "c": "complex numbers"}.get(
                     arr.dtype.kind, "values that are not numbers")
                 problem = f"{words} (a {type(value).__name__} of dtype {arr.dtype})"
         if problem:
             record(event="error", key=key, message=f"{module}.py: {label} returned {problem}; "
                    "return a numpy array of numbers (float64).")
             return None
-        count[0] += 1
-        fname = f"out{count[0]}.npy"
-        try:
-            np.save(out / fname, arr, allow_pickle=False)
-        except OSError as exc:
-            # over RLIMIT_FSIZE (a 10**8-entry array): the student's mistake, not a crash of ours
-            (out / fname).unlink(missing_ok=True)
+        if arr.nbytes > frames.MAX_ARRAY:
             record(event="error", key=key, message=f"{module}.py: {label} returned an array of "
                    f"{arr.size} entries ({arr.nbytes / 2**20:.0f} MiB), too large to hand back "
-                   f"({exc}); return a smaller array.")
+                   f"(at most {frames.MAX_ARRAY >> 20} MiB); return a smaller array.")
             return None
-        record(event="done", key=key, file=fname)
+        arr = arr.astype(np.float64) if arr.dtype.kind == "f" and arr.dtype.itemsize > 8 else arr
+        frames.write_array(channel, {"event": "done", "key": key}, arr)
         return arr
 
     for sd in job["scenes"]:

@@ -22,13 +22,13 @@ ROLES = {
              "with which inputs (the probes); imports no truth",
     "truth": "the float64 truth and the modelled mistakes; no GL",
     "passes": "what the GL does: the passes of one scene",
-    "checks": "the checks on what the student built, and what the grader prepares once",
+    "checks": "the checks on what the student built",
     "bench": "optional: the lesson's benchmark",
     "figures": "optional: composite figures for the lesson text and the slides",
 }
 HOOKS = {"compute": "calls", "render": "passes", "numeric_checks": "checks",
-         "early_checks": "checks", "prepare": "checks"}
-OPTIONAL_HOOKS = {"early_checks", "prepare"}
+         "early_checks": "checks"}
+OPTIONAL_HOOKS = {"early_checks"}
 
 
 class LessonError(ValueError):
@@ -82,7 +82,7 @@ class Lesson:
 
     def hook(self, name: str):
         """A hook of :data:`HOOKS` from the file that holds it, or None where the lesson has
-        none (only ``early_checks`` and ``prepare`` are optional)."""
+        none (only ``early_checks`` is optional)."""
         mod = self.module(HOOKS[name])
         fn = getattr(mod, name, None) if mod is not None else None
         if fn is None and name not in OPTIONAL_HOOKS:

@@ -21,7 +21,7 @@ set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
 apt-get install -y -qq --no-install-recommends python3 python3-venv python3-pip \\
-    libegl1 libegl-mesa0 libgl1-mesa-dri
+    libegl1 libegl-mesa0 libgl1-mesa-dri bubblewrap
 python3 -m venv /autograder/venv
 /autograder/venv/bin/pip install -q /autograder/source
 """
@@ -61,7 +61,7 @@ def build(out_zip: Path, lesson_ids=None) -> Path:
 def run(root: Path) -> int:
     """Grade ``root/submission`` (lesson folders, or one lesson's files at the top when the
     bundle holds a single lesson) into ``root/results/results.json``."""
-    from ..checking import lessons
+    from ..checking import bwrap, lessons
     from .grade import grade_student
     from .gradeoutput import gradescope
     root = Path(root)
@@ -76,11 +76,18 @@ def run(root: Path) -> int:
             for p in submission.iterdir() if submission.is_dir() else []:
                 if p.is_file() and not p.is_symlink():
                     shutil.copyfile(p, student / chosen[0].id / p.name)
-        verdicts = grade_student("submission", student, chosen, Path(tmp) / "out", None)
+        # bubblewrap where the container allows it; otherwise the container alone isolates
+        # the submission, and results.json says so
+        why = bwrap.problem()
+        verdicts = grade_student("submission", student, chosen, Path(tmp) / "out", None,
+                                 sandboxed=why is None)
+    results = gradescope(verdicts, {l.id: l for l in chosen})
+    results["output"] += "\nisolation: " + (
+        "bubblewrap sandbox" if why is None else
+        f"the Gradescope container alone (bubblewrap cannot run here: {why})")
     out = root / "results"
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(gradescope(verdicts, {l.id: l for l in chosen}),
-                                                 indent=2))
+    (out / "results.json").write_text(json.dumps(results, indent=2))
     return 0
 
 

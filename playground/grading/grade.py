@@ -14,6 +14,7 @@ import json
 import os
 import queue
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -22,10 +23,10 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from ..checking import bwrap, frames, sandbox
 from ..checking import lessons as lessons_mod
-from ..checking import sandbox
-from ..checking.sandbox import MAX_FILE_BYTES, PACKAGE_PARENT
-from .ids import display_name, safe_id
+from ..checking.sandbox import MAX_FILE_BYTES
+from .ids import class_ids, display_name, safe_id, terminal
 
 
 class GradeError(ValueError):
@@ -44,23 +45,6 @@ def failed_verdict(lesson, student: str, message: str, seconds: float = 0.0) -> 
             "messages": [message], "checks": checks, "student_output": ""}
 
 
-_uids: set = set()                # the sandbox uids of the grade children running now
-_uids_lock = threading.Lock()
-
-
-def _take_uid():
-    """A sandbox uid for one grade child (None unless root): none that another of ours uses,
-    and if possible none that any process runs as."""
-    if os.geteuid() != 0:
-        return None
-    with _uids_lock:
-        free = [sandbox.SANDBOX_UID_BASE + (os.getpid() + i) % 1000 for i in range(1000)]
-        free = [u for u in free if u not in _uids]
-        uid = next((u for u in free if not sandbox.uid_running(u)), free[0])
-        _uids.add(uid)
-        return uid
-
-
 def _submission_problems(folder: Path, lesson) -> str | None:
     if folder.is_symlink():
         return f"{folder.name} is a symbolic link, not a folder: submit the files themselves."
@@ -76,17 +60,11 @@ def _submission_problems(folder: Path, lesson) -> str | None:
     return None
 
 
-def make_zygote(lessons) -> sandbox.Zygote:
-    """The process that forks grade children with everything imported and these lessons loaded
-    (a fresh GL context is still made by each child): most of a new interpreter's start-up is
-    paid once per grader instead of once per student."""
-    return sandbox.Zygote("playground.grading.gradechild:run", preload="playground.grading.gradechild:preload",
-                          preload_args=[[l.id for l in lessons]], fresh=True)
-
-
 def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
-                  timeout: float | None, zygote: sandbox.Zygote | None = None) -> list[dict]:
-    """All lessons of one student in one grade child; a verdict per lesson, always."""
+                  timeout: float | None, sandboxed: bool = True) -> list[dict]:
+    """All lessons of one student in one grade child; a verdict per lesson, always.
+    ``sandboxed``: bubblewrap for the student's Python and for the grade child (False: plain
+    processes, for ``--no-sandbox`` — results without integrity)."""
     verdicts, todo = {}, []
     for lesson in lessons:
         problem = (f"the student folder {display_name(folder.name)} is a symbolic link, not a "
@@ -97,13 +75,7 @@ def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
         else:
             todo.append(lesson)
     if todo:
-        own = zygote is None
-        zygote = zygote or make_zygote(todo)
-        try:
-            verdicts.update(_run_child(student, folder, todo, out_dir, timeout, zygote))
-        finally:
-            if own:
-                zygote.close()
+        verdicts.update(_run_child(student, folder, todo, out_dir, timeout, bool(sandboxed)))
     for v in verdicts.values():
         # the folder name exactly (a str with surrogate escapes if it is not UTF-8: the HTML
         # report and the result files make it safe), and the id that names its result files;
@@ -112,134 +84,245 @@ def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
     return [verdicts[l.id] for l in lessons]
 
 
-def _run_child(student, folder, todo, out_dir, timeout, zygote) -> dict:
+def _lesson_binds(lessons_root: Path) -> list[Path]:
+    """What the grade child sees of the lessons: every lesson's files but its solution/."""
+    return [p for lesson in sorted(lessons_root.iterdir()) if (lesson / "lesson.toml").is_file()
+            for p in sorted(lesson.iterdir()) if p.name not in ("solution", "__pycache__")]
+
+
+def _start_grade_child(work: Path, job: dict, sandboxed: bool, uid):
+    argv = [sys.executable, "-m", "playground.grading.gradechild", str(work / "job.json")]
+    (work / "job.json").write_text(json.dumps(job))
+    os.chmod(work / "job.json", 0o644)
+    env = {"HOME": "/tmp", "PLAYGROUND_LESSONS": str(lessons_mod.root()),
+           # llvmpipe's render threads only contend with the other jobs on small images
+           "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "0")}
+    if sandboxed:
+        cmd = bwrap.command("gl", argv, ro=[work / "job.json", work / "in",
+                                            *_lesson_binds(lessons_mod.root())],
+                            rw=[work / "out"], env=env, uid=uid)
+        return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, start_new_session=True)
+    return subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True, cwd=work,
+                            env=sandbox.child_env(**env, TMPDIR=str(work)))
+
+
+MAX_VERDICT_LINE = 16 << 20
+
+
+def _lines(stream, out: queue.Queue) -> None:
+    """The grade child's verdict lines, each capped; None at the end."""
+    try:
+        while line := stream.readline(MAX_VERDICT_LINE + 1):
+            out.put(line if len(line) <= MAX_VERDICT_LINE and line.endswith(b"\n") else b"")
+    except (OSError, ValueError):
+        pass
+    out.put(None)
+
+
+def _run_child(student, folder, todo, out_dir, timeout, sandboxed) -> dict:
     t0 = time.monotonic()
     limit = timeout or sum(l.time_limit + 30 for l in todo)
     work = Path(tempfile.mkdtemp(prefix="playground-grade-"))
-    # The child's temporary folders (the sandbox's, with the student's files) go in here, so
-    # they are removed with it even when the child is killed; the sandbox uid must be able to
-    # pass through (not list) it to reach its own folder.
     os.chmod(work, 0o711)
-    uid = _take_uid()
-    env = {**({"PLAYGROUND_SANDBOX_UID": str(uid)} if uid is not None else {}),
-           "PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(work), "TMPDIR": str(work),
-           "PYTHONPATH": str(PACKAGE_PARENT), "PYTHONDONTWRITEBYTECODE": "1",
-           "PLAYGROUND_LESSONS": str(lessons_mod.root()), "OPENBLAS_NUM_THREADS": "1",
-           # llvmpipe's render threads only contend with the other jobs on small images
-           "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "0"),
-           **{k: v for k, v in os.environ.items() if k.startswith(("EGL", "__EGL", "MESA",
-                                                                    "LIBGL", "GALLIUM", "LP_",
-                                                                    "OPENBLAS_CORETYPE"))}}
-    job = {"student_dir": str(folder), "out_dir": str(work / "out"),
-           "lessons": [l.id for l in todo], "env": env}
-    (work / "job.json").write_text(json.dumps(job))
-    # forked by the zygote (imports and lessons already loaded), in a session of its own; its
-    # stdout — one verdict line per lesson, flushed as each is made — goes to verdicts.jsonl
-    proc = zygote.spawn(work / "job.json", work, work / "verdicts.jsonl")
     got = {}
-    try:
+    with sandbox.spare_uid() as uid:
+        # the grader's own copy of the student's files: what the grade child reads (the
+        # student's code, running elsewhere, cannot change it) and what the sandbox copies
+        for lesson in todo:
+            sandbox.copy_submission(lesson, folder / lesson.id, work / "in" / lesson.id)
+        (work / "out").mkdir()
+        if uid is not None:
+            os.chown(work / "out", uid, uid)
+        job = {"student_dir": str(work / "in"), "out_dir": str(work / "out"),
+               "lessons": [l.id for l in todo], "nproc": sandbox.NPROC if uid else None}
+        proc = _start_grade_child(work, job, sandboxed, uid)
+        errors = frames.Tail(proc.stderr, 4000)
+        lines: queue.Queue = queue.Queue()
+        threading.Thread(target=_lines, args=(proc.stdout, lines), daemon=True).start()
         try:
-            proc.wait(timeout=max(0.0, t0 + limit - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, 9)
-            proc.wait()
-        for line in (work / "verdicts.jsonl").read_bytes().splitlines():
+            for lesson in todo:
+                # the student's Python runs while the grade child sets up this lesson
+                handle = sandbox.start_for(lesson, work / "in" / lesson.id, sandboxed)
+                run = handle.wait() if handle else sandbox.StudentRun()
+                try:
+                    run.send(proc.stdin)
+                except (BrokenPipeError, OSError):
+                    break
+                try:
+                    line = lines.get(timeout=max(0.0, t0 + limit - time.monotonic()))
+                except queue.Empty:
+                    break
+                if line is None:
+                    break
+                try:
+                    v = json.loads(line.decode("utf-8"))
+                except (ValueError, UnicodeDecodeError):
+                    break
+                if isinstance(v, dict) and v.get("lesson") == lesson.id:
+                    _keep_pictures(v, work / "out" / lesson.id, out_dir / lesson.id)
+                    got[lesson.id] = v
+        finally:
             try:
-                v = json.loads(line.decode("utf-8"))
-            except (ValueError, UnicodeDecodeError):
-                continue                       # a traceback's lines, if the child crashed
-            lesson = next((l for l in todo if isinstance(v, dict) and v.get("lesson") == l.id), None)
-            if lesson is not None and lesson.id not in got:
-                _keep_pictures(v, work / "out", out_dir / lesson.id)
-                got[lesson.id] = v
-    finally:
-        if proc.returncode is None:
-            try:
-                os.killpg(proc.pid, 9)
+                os.killpg(proc.pid, 9)     # bwrap's PID namespace takes everything with it
             except ProcessLookupError:
                 pass
             proc.wait()
-        # The student's code runs in its own session as the sandbox uid: killing the grade
-        # child's process group does not reach it (time.sleep(10**6) would outlive us), and a
-        # killed child never ran its own clean-up. Only then may the uid serve another child.
-        sandbox.kill_uid(uid)
-        with _uids_lock:
-            _uids.discard(uid)
-        shutil.rmtree(work, ignore_errors=True)
+            log = errors.finish()
+            shutil.rmtree(work, ignore_errors=True)
     timed_out = time.monotonic() - t0 >= limit
     for lesson in todo:
         if lesson.id not in got:
             why = (f"grading stopped after {limit:g} s while checking {lesson.id}: a shader that "
                    "never finishes (an endless loop in GLSL?) or code that hangs."
-                   if timed_out else f"the grader's child process ended without a verdict "
-                   f"(exit code {proc.returncode}).")
+                   if timed_out else "the grader's child process ended without a verdict "
+                   f"(exit code {proc.returncode}" + (f"; it said: {log.strip().splitlines()[-1]}"
+                                                      if log.strip() else "") + ").")
             got[lesson.id] = failed_verdict(lesson, student, why, time.monotonic() - t0)
             timed_out = False          # only the lesson in progress timed out; say so once
     return got
 
 
+MAX_PICTURE_BYTES = 64 << 20
+
+
 def _keep_pictures(v: dict, produced: Path, dest: Path) -> None:
-    """Copy the pictures the child wrote next to the results; drop any other path."""
+    """Copy the pictures the child wrote next to the results: regular files directly in the
+    lesson's own picture folder, read without following links and size-capped; any other path
+    a verdict names is dropped."""
     for c in v.get("checks", []):
-        for key, src in list(c.get("images", {}).items()):
-            s = Path(src)
-            if s.is_file() and not s.is_symlink() and s.resolve().is_relative_to(produced.resolve()):
+        images = c.get("images") if isinstance(c.get("images"), dict) else {}
+        for key, src in list(images.items()):
+            s = Path(str(src))
+            ok = s.parent == produced and s.name not in ("", ".", "..") and \
+                s.suffix in (".png", ".exr")
+            data = sandbox.read_capped(s, MAX_PICTURE_BYTES) if ok else None
+            if data is not None:
                 dest.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(s, dest / s.name)
-                c["images"][key] = str(dest / s.name)
+                (dest / s.name).write_bytes(data)
+                images[key] = str(dest / s.name)
             else:
-                del c["images"][key]
+                del images[key]
 
 
 def _progress(total: int):
-    """A tqdm bar on a terminal, plain lines otherwise (CI logs, pipes)."""
+    """A tqdm bar on a terminal, plain lines otherwise (CI logs, pipes). Each text is made safe
+    to print first: a student's name (or message) may hold ESC and other control characters
+    that would drive the instructor's terminal."""
+    lock = threading.Lock()              # ticks come from the worker threads
     if sys.stderr.isatty():
         from tqdm import tqdm
         bar = tqdm(total=total, unit="student", file=sys.stderr)
-        return lambda text: (bar.set_postfix_str(text, refresh=False), bar.update(1))
+
+        def step(text):
+            with lock:
+                bar.set_postfix_str(terminal(text), refresh=False)
+                bar.update(1)
+        return step
     done = [0]
 
     def line(text):
-        done[0] += 1
-        print(f"[{done[0]}/{total}] {text}", file=sys.stderr, flush=True)
+        with lock:
+            done[0] += 1
+            print(f"[{done[0]}/{total}] {terminal(text)}", file=sys.stderr, flush=True)
     return line
 
 
+# what file managers and unzip leave in a class folder: not students, no row
+NOT_STUDENTS = {".DS_Store": stat.S_ISREG, "Thumbs.db": stat.S_ISREG,
+                "desktop.ini": stat.S_ISREG, "__MACOSX": stat.S_ISDIR}
+_KINDS = ((stat.S_ISREG, "a file"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
+          (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a device"), (stat.S_ISBLK, "a device"))
+
+
+def _folder_problem(folder: Path) -> str | None:
+    """Why a student folder cannot be graded at all (unreadable, not a folder), else None; a
+    symbolic link is grade_student's to report."""
+    name = display_name(folder.name)
+    try:
+        mode = folder.lstat().st_mode
+        if stat.S_ISLNK(mode):
+            return None
+        if not stat.S_ISDIR(mode):
+            kind = next((k for test, k in _KINDS if test(mode)), "not a folder")
+            return (f"the student folder {name} is {kind}, not a folder (one folder per "
+                    "lesson inside): nothing was graded.")
+        with os.scandir(folder) as entries:       # listing it is what fails when unreadable
+            next(entries, None)
+    except OSError as exc:
+        return (f"the student folder {name} could not be read ({exc.strerror or exc}): nothing "
+                "in it was graded. Make it readable (chmod -R u+rwX) and grade again.")
+    return None
+
+
+NO_SANDBOX = ("WARNING: graded with --no-sandbox: the students' code ran as plain processes "
+              "with this user's rights and could read or change anything this user can, other "
+              "students' files and these results included. These results have no integrity.")
+
+
 def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
-          timeout: float | None = None) -> list[dict]:
-    submissions, results = Path(submissions), Path(results)
+          timeout: float | None = None, sandboxed: bool = True) -> list[dict]:
+    """Grade every student folder in ``submissions`` into ``results``. ``sandboxed=False``
+    (``--no-sandbox``) runs without bubblewrap, loudly: see :data:`NO_SANDBOX`."""
+    if sandboxed and (why := bwrap.problem()):
+        raise GradeError(f"cannot grade: {why} Student code must run in a sandbox; to grade "
+                         "anyway, without any isolation, pass --no-sandbox.")
+    if not sandboxed:
+        print(NO_SANDBOX, file=sys.stderr)
+    given = Path(submissions)
+    # absolute once and for all: the grade children run in folders of their own, where a
+    # relative path (`playground grade class/ -o results/`) named nothing
+    submissions, results = given.resolve(), Path(results).resolve()
     if not submissions.is_dir():
-        raise GradeError(f"{submissions} is not a folder of student folders")
-    if results.resolve().is_relative_to(submissions.resolve()):
+        raise GradeError(f"{given} is not a folder of student folders")
+    if results.is_relative_to(submissions):
         raise GradeError(f"the results folder {results} must not be inside {submissions}")
     chosen = [lessons_mod.get(i) for i in lesson_ids] if lesson_ids else lessons_mod.all_lessons()
-    students = sorted(p.name for p in submissions.iterdir() if p.is_dir() or p.is_symlink())
+    try:
+        # every entry is a student (a row, graded or not: a file, an unreadable folder, a link,
+        # a name that is not UTF-8), hidden ones included, but for a file manager's litter
+        names = os.listdir(submissions)
+        skipped = [n for n in names if n in NOT_STUDENTS and
+                   NOT_STUDENTS[n]((submissions / n).lstat().st_mode)]
+    except OSError as exc:
+        raise GradeError(f"cannot read the class folder {given}: {exc.strerror or exc}") from exc
+    students = sorted((n for n in names if n not in skipped), key=os.fsencode)
+    ids = class_ids(students)            # distinct, also where file systems ignore case
+    for n in skipped:
+        print(f"note: {terminal(n)} in {terminal(given)} is not a student: skipped",
+              file=sys.stderr)
     results.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix="playground-results-", dir=results.parent))
     tick = _progress(len(students))
 
-    # one zygote per worker, made here in the main thread before any worker exists (a fork
-    # while other threads run could inherit a held lock)
-    zygotes = queue.Queue()
-    for _ in range(max(1, jobs)):
-        zygotes.put(make_zygote(chosen))
-
     def one(student):
-        zygote = zygotes.get()
-        try:
-            vs = grade_student(student, submissions / student, chosen,
-                               staging / "students" / safe_id(student), timeout, zygote)
-        finally:
-            zygotes.put(zygote)
-        tick(f"{display_name(student)}: " + ", ".join(f"{v['lesson']} {v['score']:g}/"
-                                                      f"{v['max_score']:g}" for v in vs))
+        problem = _folder_problem(submissions / student)
+        if problem is None:
+            try:
+                vs = grade_student(student, submissions / student, chosen,
+                                   staging / "students" / ids[student], timeout, sandboxed)
+            except OSError as exc:           # a lesson folder or file inside it unreadable
+                where = Path(exc.filename or student)
+                if where.is_relative_to(submissions):
+                    where = where.relative_to(submissions)
+                problem = (f"{display_name(str(where))} could not be read "
+                           f"({exc.strerror or exc}): nothing of this student was graded.")
+        if problem is not None:
+            vs = [failed_verdict(lesson, student, problem) for lesson in chosen]
+        for v in vs:
+            v["student"], v["id"] = student, ids[student]
+            if not sandboxed:
+                v["messages"] = [NO_SANDBOX] + list(v.get("messages", []))
+        tick(f"{student}: " + ", ".join(f"{v['lesson']} {v['score']:g}/{v['max_score']:g}"
+                                        for v in vs) + (f" ({problem})" if problem else ""))
         return vs
 
     try:
         with ThreadPoolExecutor(max(1, jobs)) as pool:
             verdicts = [_relative(v, staging) for vs in pool.map(one, students) for v in vs]
         from .gradeoutput import write_all
-        write_all(staging, verdicts, chosen)
+        write_all(staging, verdicts, chosen, warning=None if sandboxed else NO_SANDBOX)
         # the staged results replace earlier ones only once everything is written
         for p in staging.iterdir():
             dest = results / p.name
@@ -250,8 +333,8 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
             p.rename(dest)
     finally:
         shutil.rmtree(staging, ignore_errors=True)     # also when writing failed half-way
-        while not zygotes.empty():
-            zygotes.get().close()
+    if not sandboxed:
+        print(NO_SANDBOX, file=sys.stderr)             # again, where the summary meets the eye
     return verdicts
 
 

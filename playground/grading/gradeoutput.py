@@ -34,6 +34,30 @@ def _xml(text) -> str:
     return _NOT_XML.sub("\ufffd", str(text))
 
 
+# A spreadsheet runs a cell that begins like a formula (=HYPERLINK(..), +cmd|..., @SUM(..), and
+# after a tab or carriage return too): a student folder named "=cmd|' /C calc'!A0" must stay
+# text. OWASP's remedy: such a cell starts with a single quote.
+_FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_cell(value):
+    """A value as a CSV cell no spreadsheet evaluates: text that begins with ``= + - @``, a tab
+    or a carriage return gets a leading ``'``. Numbers stay numbers."""
+    if isinstance(value, str) and value.startswith(_FORMULA_START):
+        return "'" + value
+    return value
+
+
+class _SafeWriter:
+    """csv.writer whose every row goes through :func:`csv_cell` (every CSV the grader writes)."""
+
+    def __init__(self, f, **kw):
+        self._w = csv.writer(f, **kw)
+
+    def writerow(self, row):
+        return self._w.writerow([csv_cell(x) for x in row])
+
+
 def _sid(v: dict) -> str:
     return v.get("id") or safe_id(v["student"])
 
@@ -84,9 +108,10 @@ def junit(verdicts: list[dict]) -> ET.ElementTree:
     return ET.ElementTree(suites)
 
 
-def write_all(results: Path, verdicts: list[dict], lessons) -> None:
+def write_all(results: Path, verdicts: list[dict], lessons, warning: str | None = None) -> None:
+    """Every result file; ``warning`` (results without integrity) heads the HTML report."""
     by_id = {l.id: l for l in lessons}
-    # one student = one id (the folder name's bytes, escaped), not one display name
+    # one student = one id (see ids.py: distinct for distinct folder names), not one display name
     students = list(dict.fromkeys(_sid(v) for v in verdicts))
     for sid in students:
         mine = [_shown(v) for v in verdicts if _sid(v) == sid]
@@ -96,7 +121,7 @@ def write_all(results: Path, verdicts: list[dict], lessons) -> None:
             (folder / f"{v['lesson']}.json").write_text(json.dumps(v, indent=2, default=str))
         (folder / "results.json").write_text(json.dumps(gradescope(mine, by_id), indent=2))
     with open(results / "gradebook.csv", "w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f)
+        w = _SafeWriter(f)
         w.writerow(["student", "id"] + [l.id for l in lessons] + ["total", "max"])
         for sid in students:
             mine = {v["lesson"]: v for v in map(_shown, verdicts) if v["id"] == sid}
@@ -107,4 +132,4 @@ def write_all(results: Path, verdicts: list[dict], lessons) -> None:
     junit(verdicts).write(results / "junit.xml", encoding="utf-8", xml_declaration=True)
     from .htmlreport import write_html
     # the exact folder name (surrogate escapes and all) keeps the report's pages apart
-    write_html(results, [dict(_clean(v), student=v["student"]) for v in verdicts])
+    write_html(results, [dict(_clean(v), student=v["student"]) for v in verdicts], warning)

@@ -170,8 +170,16 @@ def _index(lessons: list[str], by_student: dict[str, list[dict]]) -> str:
                  f"<h2>Students</h2>\n<table>{''.join(grid)}</table>")
 
 
-def write_html(results_dir: Path, verdicts: list[dict]) -> Path:
-    """Write results_dir/report/index.html and one page per student; return the index path."""
+def _banner(page: str, warning: str | None) -> str:
+    if not warning:
+        return page
+    return page.replace("<body>", f'<body>\n<p class="warning" style="background:#c00;color:#fff;'
+                        f'padding:1em;font-weight:bold">{_esc(warning)}</p>', 1)
+
+
+def write_html(results_dir: Path, verdicts: list[dict], warning: str | None = None) -> Path:
+    """Write results_dir/report/index.html and one page per student; return the index path.
+    ``warning`` is shown at the top of every page (results graded without a sandbox)."""
     results_dir = Path(results_dir)
     report_dir = results_dir / "report"
     report_dir.mkdir(parents=True, exist_ok=True)
@@ -181,7 +189,7 @@ def write_html(results_dir: Path, verdicts: list[dict]) -> Path:
         by_student.setdefault(str(v.get("student", "?")), []).append(v)
     for name, vs in by_student.items():
         (report_dir / page_name(name)).write_text(
-            _student_page(results_dir, report_dir, name, vs), encoding="utf-8")
+            _banner(_student_page(results_dir, report_dir, name, vs), warning), encoding="utf-8")
     index = report_dir / "index.html"
-    index.write_text(_index(lessons, by_student), encoding="utf-8")
+    index.write_text(_banner(_index(lessons, by_student), warning), encoding="utf-8")
     return index

@@ -1,0 +1,205 @@
+"""Bubblewrap (``bwrap``, Flatpak's sandbox) command lines for the processes a check cannot trust.
+
+Two profiles, both built from absence rather than permissions — what is not bound into the
+sandbox does not exist there:
+
+* ``student``: the student's Python. Sees the interpreter and its libraries, the engine part of
+  this package and the few optics modules a lesson's inputs are made with, the lesson's
+  ``calls.py`` and scene files, and a copy of the student's own files. Nothing of truth
+  (``brdf``, ``mapbuild``, the lessons' ``truth.py``/``checks.py``), references, solutions,
+  other students, results or ``.git``.
+* ``gl``: the grade child, which compiles and renders the student's GLSL and judges. Sees the
+  package, the lessons without their ``solution/`` folders, the GL driver and the copy of the
+  student's files the grader made; it gets the student's Python results over a pipe.
+
+Both: new user, PID, IPC, network, UTS (and cgroup) namespaces; ``no_new_privs`` (bwrap always
+sets it); a clean environment from an allow-list; private size-capped ``/tmp`` and ``/dev/shm``;
+``--die-with-parent`` and a PID namespace, so that nothing the code starts outlives it. As root,
+bwrap sets the sandbox up and the sandboxed process then becomes an unused uid of its own
+(``uid=`` of :func:`command`): no capabilities, no groups, and RLIMIT_NPROC binds; as an ordinary
+user, bwrap makes a user namespace and no further one may be made inside.
+"""
+from __future__ import annotations
+
+import functools
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1]          # .../playground
+# What the student's sandbox gets of this package: the engine (scene set-up, meshes, cameras),
+# the child itself, and the optics modules that lessons' inputs are made with (directions and
+# environments) — never brdf or mapbuild, the truth of the lessons' tables and maps.
+STUDENT_PACKAGE = ["__init__.py", "engine", "checking/__init__.py", "checking/child.py",
+                   "checking/frames.py",
+                   "optics/__init__.py", "optics/envmap.py", "optics/environment.py"]
+# Environment variables that cross into a sandbox (values from this process), besides the
+# ones the profiles set themselves: the GL driver's and the BLAS's knobs, never anything else.
+PASS_ENV = ("EGL", "__EGL", "MESA", "LIBGL", "GALLIUM", "LP_", "__GLX", "VK_", "NVIDIA",
+            "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
+TMP_BYTES = 64 << 20
+SHM_BYTES = 16 << 20
+
+
+class SandboxUnavailable(RuntimeError):
+    """bwrap is missing or cannot make namespaces here; the message says how to fix it."""
+
+
+@functools.lru_cache(maxsize=None)
+def problem() -> str | None:
+    """Why sandboxes cannot run here, or None. Tried once per process with a real sandbox."""
+    exe = shutil.which("bwrap")
+    if exe is None:
+        return ("bubblewrap is not installed: `sudo apt-get install bubblewrap` (Debian/Ubuntu; "
+                "`bash tools/setup.sh` does it), or your distribution's `bubblewrap` package.")
+    # the real thing: this interpreter, in the student profile, as the sandbox user
+    cmd = command("student", [sys.executable, "-c", "import playground.engine"],
+                  uid=PROBE_UID if os.geteuid() == 0 else None)
+    try:
+        r = subprocess.run(cmd, capture_output=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return f"bubblewrap ({exe}) could not be started: {exc}."
+    if r.returncode != 0:
+        why = r.stderr.decode("utf-8", "replace").strip().splitlines()[-1:] or ["no message"]
+        return (f"bubblewrap ({exe}) cannot run this interpreter in a sandbox here ({why[0]}). "
+                "Unprivileged user namespaces must be allowed (`sudo sysctl "
+                "kernel.unprivileged_userns_clone=1` on Debian, an AppArmor profile for bwrap on "
+                "Ubuntu 24.04+, `--security-opt seccomp=unconfined` in Docker), and the Python "
+                f"installation ({sys.base_prefix}) and this checkout must be readable by the user "
+                "who grades.")
+    return None
+
+
+PROBE_UID = 65533
+
+
+def _namespaces(uid) -> list[str]:
+    """Every namespace but, as root, the user namespace: root sets up the mounts and the sandbox
+    then becomes ``uid`` (:func:`_as_user`) — a user namespace would map only root. Without
+    root, bwrap makes a user namespace, and no further ones may be made inside."""
+    if uid is not None and os.geteuid() == 0:
+        return ["--unshare-ipc", "--unshare-pid", "--unshare-net", "--unshare-uts",
+                "--unshare-cgroup-try"]
+    return ["--unshare-all", "--unshare-user", "--disable-userns"]
+
+
+def _as_user(uid) -> list[str]:
+    """The command prefix that drops root for ``uid`` inside the sandbox: no groups, no
+    capabilities (bwrap has already set no_new_privs, so no setuid file gives them back)."""
+    if uid is None or os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv") or "/usr/bin/setpriv"
+    return [setpriv, f"--reuid={uid}", f"--regid={uid}", "--clear-groups",
+            "--bounding-set=-all", "--inh-caps=-all", "--"]
+
+
+def _system_binds() -> list[str]:
+    """The read-only system the interpreter and the GL driver need: /usr (with merged-/usr
+    symlinks), the dynamic loader's cache, the GL vendor files."""
+    args = ["--ro-bind", "/usr", "/usr"]
+    for top in ("bin", "sbin", "lib", "lib32", "lib64", "libx32"):
+        p = Path("/") / top
+        if p.is_symlink():
+            args += ["--symlink", os.readlink(p), str(p)]
+        elif p.is_dir():
+            args += ["--ro-bind", str(p), str(p)]
+    for p in ("/etc/ld.so.cache", "/etc/ld.so.conf", "/etc/ld.so.conf.d", "/etc/glvnd",
+              "/etc/alternatives", "/usr/local/nvidia"):
+        if os.path.exists(p):
+            args += ["--ro-bind", p, p]
+    return args
+
+
+def _python_binds() -> list[str]:
+    """The interpreter, its standard library and the environment's site-packages, at their own
+    paths (a virtual environment's python is a link into its base installation)."""
+    roots = {Path(sys.base_prefix).resolve(), Path(sys.prefix).resolve(),
+             Path(sys.executable).resolve().parent.parent}
+    for entry in sys.path:
+        p = Path(entry or ".").resolve()
+        if p.is_dir() and ("site-packages" in p.parts or "dist-packages" in p.parts):
+            roots.add(p)
+    roots = [r for r in sorted(roots) if not r.is_relative_to("/usr")
+             and not any(r != o and r.is_relative_to(o) for o in roots)]
+    args = []
+    for r in roots:
+        args += ["--ro-bind", str(r), str(r)]
+    # the virtual environment's python may be a chain of links: each one's folder must exist
+    exe = Path(sys.executable)
+    if not exe.resolve().is_relative_to(Path(sys.prefix).resolve()) and exe.parent.is_dir():
+        args += ["--ro-bind", str(exe.parent), str(exe.parent)]
+    return args
+
+
+def _gpu_binds() -> list[str]:
+    args = []
+    if os.path.isdir("/dev/dri"):
+        args += ["--dev-bind", "/dev/dri", "/dev/dri"]
+    for name in sorted(os.listdir("/dev")):
+        if name.startswith("nvidia"):
+            args += ["--dev-bind", f"/dev/{name}", f"/dev/{name}"]
+    return args
+
+
+def _env(extra: dict) -> list[str]:
+    env = {k: v for k, v in os.environ.items() if k.startswith(PASS_ENV)}
+    env.update({"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8", "PYTHONDONTWRITEBYTECODE": "1",
+                "PYTHONPATH": str(PACKAGE.parent), "OPENBLAS_NUM_THREADS": "1",
+                "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"})
+    env.update(extra)
+    args = ["--clearenv"]
+    for k, v in env.items():
+        args += ["--setenv", k, str(v)]
+    return args
+
+
+def command(profile: str, argv: list[str], *, ro: list = (), rw: list = (), env: dict | None = None,
+            cwd: str = "/tmp", uid=None) -> list[str]:
+    """The bwrap command line that runs ``argv`` in ``profile`` ("student" or "gl"). ``ro`` and
+    ``rw`` are extra paths bound read-only / read-write at their own paths (or ``(src, dest)``
+    pairs); ``env`` variables are set on top of the allow-list; ``uid``: as root, the unused
+    uid the sandboxed process runs as."""
+    exe = shutil.which("bwrap") or "bwrap"
+    args = [exe, *_namespaces(uid), "--die-with-parent", "--new-session", "--hostname", "sandbox"]
+    args += _system_binds() + _python_binds()
+    args += ["--proc", "/proc", "--dev", "/dev",
+             "--perms", "1777", "--size", str(TMP_BYTES), "--tmpfs", "/tmp",
+             "--perms", "1777", "--size", str(SHM_BYTES), "--tmpfs", "/dev/shm"]
+    if profile == "student":
+        for part in STUDENT_PACKAGE:
+            p = PACKAGE / part
+            args += ["--ro-bind", str(p), str(p)]
+        fixed = PACKAGE.parent / "glsl_fixed"        # the engine reads it when it is imported
+        args += ["--ro-bind", str(fixed), str(fixed)] if fixed.is_dir() else []
+    elif profile == "gl":
+        args += ["--ro-bind", str(PACKAGE), str(PACKAGE)]
+        fixed = PACKAGE.parent / "glsl_fixed"
+        args += ["--ro-bind", str(fixed), str(fixed)] if fixed.is_dir() else []
+        args += _gpu_binds()
+    else:
+        raise ValueError(f"unknown sandbox profile {profile!r}")
+    for path in ro:
+        src, dest = (path, path) if isinstance(path, (str, Path)) else path
+        args += ["--ro-bind", str(src), str(dest)]
+    for path in rw:
+        src, dest = (path, path) if isinstance(path, (str, Path)) else path
+        args += ["--bind", str(src), str(dest)]
+    args += _open_parents(args) + _env(env or {}) + ["--chdir", cwd, "--"]
+    return args + _as_user(uid) + [str(a) for a in argv]
+
+
+def _open_parents(args: list[str]) -> list[str]:
+    """bwrap (as root) makes the folders above a bind 0700, which the sandbox uid cannot pass
+    through: make those it made traversable (they hold nothing but the binds)."""
+    binds = {Path(args[i + 2]) for i, a in enumerate(args)
+             if a in ("--ro-bind", "--bind", "--dev-bind", "--symlink") and i + 2 < len(args)}
+    mounts = binds | {Path(args[i + 1]) for i, a in enumerate(args)
+                      if a in ("--tmpfs", "--proc", "--dev", "--dir") and i + 1 < len(args)}
+    made = {q for b in binds for q in b.parents if q != Path("/") and q not in mounts
+            and not any(q.is_relative_to(o) for o in binds)}
+    out = []
+    for q in sorted(made, key=lambda q: len(q.parts)):
+        out += ["--chmod", "0755", str(q)]
+    return out

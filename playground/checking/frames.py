@@ -1,0 +1,162 @@
+"""The one channel results cross from untrusted code: length-prefixed frames on a pipe.
+
+A frame is a 4-byte big-endian length, a JSON header of that length, and — when the header
+declares ``dtype``, ``shape`` and ``nbytes`` — exactly that many raw bytes of a numeric array.
+The reading side never trusts the writer: headers and arrays are size-capped, a dtype must be a
+plain number type and ``shape`` must match ``nbytes``, and a malformed stream ends what is read
+(the rest is drained, so the writer is never left blocked).
+"""
+from __future__ import annotations
+
+import json
+import re
+import struct
+import threading
+
+MAX_HEADER = 1 << 20
+MAX_ARRAY = 256 << 20             # bytes of one array (a 2^24-entry float64 table is 128 MiB)
+MAX_TOTAL = 1 << 30               # bytes of everything one child may hand back
+MAX_FRAMES = 20000
+_DTYPE = re.compile(r"[<>|][fiub][1248]")
+_FIELDS = {"start": ("key", "call"), "done": ("key",), "error": ("key", "message"),
+           "fatal": ("message",), "finished": ()}
+
+
+class FrameError(ValueError):
+    pass
+
+
+def write(stream, header: dict, payload: bytes = b"") -> None:
+    data = json.dumps(header).encode()
+    stream.write(struct.pack(">I", len(data)) + data)
+    if payload:
+        stream.write(payload)
+
+
+def write_array(stream, header: dict, arr) -> None:
+    import numpy as np
+    a = np.ascontiguousarray(arr)
+    write(stream, dict(header, dtype=a.dtype.str, shape=list(a.shape), nbytes=int(a.nbytes)),
+          a.tobytes())
+
+
+def _exactly(stream, n: int) -> bytes | None:
+    out = bytearray()
+    while len(out) < n:
+        chunk = stream.read(min(n - len(out), 1 << 20))
+        if not chunk:
+            return None
+        out += chunk
+    return bytes(out)
+
+
+def read(stream, max_array: int = MAX_ARRAY):
+    """(header, array or None), or None at the end of the stream; FrameError if malformed."""
+    raw = _exactly(stream, 4)
+    if raw is None:
+        return None
+    (n,) = struct.unpack(">I", raw)
+    if n > MAX_HEADER:
+        raise FrameError(f"a header of {n} bytes")
+    data = _exactly(stream, n)
+    if data is None:
+        raise FrameError("the stream ended inside a header")
+    try:
+        header = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError):
+        raise FrameError("a header that is not JSON") from None
+    if not isinstance(header, dict):
+        raise FrameError("a header that is not an object")
+    if "nbytes" not in header:
+        return header, None
+    nbytes, dtype, shape = header.get("nbytes"), header.get("dtype"), header.get("shape")
+    if not (isinstance(nbytes, int) and 0 <= nbytes <= max_array and isinstance(dtype, str)
+            and _DTYPE.fullmatch(dtype) and isinstance(shape, list)
+            and all(isinstance(s, int) and 0 <= s for s in shape) and len(shape) <= 8):
+        raise FrameError("an array frame with a bad size, dtype or shape")
+    import numpy as np
+    dt = np.dtype(dtype)
+    if int(np.prod(shape, dtype=np.int64)) * dt.itemsize != nbytes:
+        raise FrameError("an array frame whose shape does not match its size")
+    payload = _exactly(stream, nbytes)
+    if payload is None:
+        raise FrameError("the stream ended inside an array")
+    return header, np.frombuffer(payload, dtype=dt).reshape(shape).copy()
+
+
+def _well_formed(header: dict) -> bool:
+    event = header.get("event")
+    return isinstance(event, str) and event in _FIELDS and \
+        all(isinstance(header.get(k), str) for k in _FIELDS[event])
+
+
+class Reader:
+    """Reads a child's result frames in a thread of its own while the child runs."""
+
+    def __init__(self, stream):
+        self.stream, self.records, self.problem = stream, [], None
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        total = 0
+        try:
+            while len(self.records) < MAX_FRAMES:
+                f = read(self.stream, min(MAX_ARRAY, MAX_TOTAL - total))
+                if f is None:
+                    return
+                header, arr = f
+                if not _well_formed(header):
+                    continue            # the student's code can write here too: skip, not trust
+                total += 0 if arr is None else arr.nbytes
+                self.records.append((header, arr))
+            self.problem = "Your Python code handed back too many results."
+        except FrameError as exc:
+            self.problem = (f"The results of your Python code could not be read ({exc}): did "
+                            "your code write to the checker's channel, or return an array "
+                            f"over {MAX_ARRAY >> 20} MiB?")
+        except OSError:
+            return
+        finally:
+            _drain(self.stream)
+
+    def finish(self) -> list:
+        self.thread.join(timeout=5)
+        return list(self.records)
+
+
+class Tail:
+    """Keeps the last ``chars`` characters of a stream (what the student's code printed),
+    reading and dropping the rest, so no amount of output fills memory or blocks the writer."""
+
+    def __init__(self, stream, chars: int):
+        self.stream, self.chars, self.data, self.total = stream, chars, b"", 0
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        try:
+            while chunk := self.stream.read(1 << 16):
+                self.total += len(chunk)
+                self.data = (self.data + chunk)[-4 * self.chars:]
+        except OSError:
+            pass
+        finally:
+            self.stream.close()
+
+    def finish(self) -> str:
+        self.thread.join(timeout=5)
+        text = self.data.decode("utf-8", "replace")[-self.chars:]
+        if self.total > len(self.data):
+            text = f"[{self.total} bytes printed; the last {len(text)} characters]\n" + text
+        return text
+
+
+def _drain(stream) -> None:
+    try:
+        while stream.read(1 << 16):
+            pass
+    except OSError:
+        pass
+    finally:
+        stream.close()
