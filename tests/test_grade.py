@@ -95,8 +95,9 @@ def specs(base: Path) -> dict:
                      str(PHONG.reference_dir / f"{PHONG.scenes[0]}.exr")]
     s = {
         "good": (None, set(), None, False),
-        "infinite_loop": (table_body("while True:\n    pass"), FAIL_PYTHON,
-                          "did not finish within 20 s", False),
+        # its own time budget stops it: the other calls still run
+        "infinite_loop": (table_body("while True:\n    pass"), FAIL_TABLE,
+                          "did not finish within 5 s", False),
         "alloc_50gb": (table_body("return np.ones(50 * 2**30 // 8)"), FAIL_TABLE,
                        "ran out of memory", False),
         "sys_exit_at_import": (at_import("import sys\nsys.exit(0)"), FAIL_PYTHON, "sys.exit",
@@ -131,7 +132,7 @@ playground.checking.submission.numeric_check = lambda name, msgs, points, kind="
     playground.checking.submission.Check(name, kind, "pass", float(points))
 playground.checking.references.load = lambda lesson: {}
 playground.checking.sandbox.wait = lambda handle: None
-""", table_body(WRONG_TABLE)), FAIL_PYTHON, "No module named 'playground.checking.submission'",
+""", table_body(WRONG_TABLE)), FAIL_PYTHON, "which this lesson does not allow",
                         False),
         "returns_nan": (table_body("return np.full(size, np.nan)"), FAIL_TABLE, "NaN or Inf",
                         False),
@@ -293,7 +294,10 @@ return np.maximum(c, 0.0) ** exponent""")), FAIL_TABLE, "Resource temporarily un
 
 
 SHORT = {   # graded with timeout=8: only the grader's wall-clock limit stops these
-    "sleeps_forever": (table_body("import time\ntime.sleep(10**6)"), FAIL_ALL, "stopped after 8 s"),
+    # switches its call's timer off: only the grader's wall clock is left to stop it
+    "sleeps_forever": (table_body("import signal, time\nsignal.signal(signal.SIGALRM, "
+                                  "signal.SIG_IGN)\ntime.sleep(10**6)"), FAIL_ALL,
+                       "stopped after 8 s"),
     "glsl_endless_loop": ("glsl", FAIL_ALL, "GLSL"),
 }
 GLSL_LOOP = ("    float acc = 0.0;   // a loop the compiler cannot prove finite, nor drop\n"
@@ -512,9 +516,10 @@ def test_printed_verdict_stays_student_output(graded):
 
 
 def test_the_checker_is_not_in_the_sandbox(graded):
-    """Patching the checker from student code: its modules are not even there to import."""
+    """Patching the checker from student code: importing it is refused (and its modules are
+    not even in the sandbox)."""
     msg = by_name(load(graded["results"], "monkeypatch"))["table"]["messages"][0]
-    assert "No module named 'playground.checking.submission'" in msg, msg
+    assert "your code imports playground" in msg and "does not allow" in msg, msg
 
 
 def test_control_characters_are_kept_out_of_result_files(graded):

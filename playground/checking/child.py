@@ -25,6 +25,47 @@ def _limits(job):
         pass
 
 
+class CallTimeout(BaseException):
+    """One student call ran past its own budget (a BaseException: ``except Exception`` in the
+    student's code does not swallow it; the timer repeats for ``except BaseException``)."""
+
+
+def _call_timer(seconds: float):
+    """Arm SIGALRM to raise CallTimeout in the student's call after ``seconds``, then every
+    0.2 s until disarmed; returns the disarm function. A pure-Python loop stops; a call stuck
+    in C code is left to the whole run's limit."""
+    import signal
+
+    def fire(signum, frame):
+        raise CallTimeout()
+    signal.signal(signal.SIGALRM, fire)
+    signal.setitimer(signal.ITIMER_REAL, seconds, 0.2)
+    return lambda: signal.setitimer(signal.ITIMER_REAL, 0, 0)
+
+
+def _guard_imports(allowed: set, own: set, submission: Path) -> None:
+    """Student code may import the standard library, the lesson's allowed modules and its own
+    files, nothing else — the playground's truth least of all. The sandbox holds no truth (its
+    absence is what makes that safe); this makes the same rule fail the same way on a student's
+    own machine, with a message instead of a puzzling ModuleNotFoundError."""
+    import builtins
+    real = builtins.__import__
+    stdlib = set(getattr(sys, "stdlib_module_names", ())) | set(sys.builtin_module_names)
+
+    def guarded(name, globals=None, locals=None, fromlist=(), level=0):
+        here = (globals or {}).get("__file__") or ""
+        if level == 0 and here and Path(here).parent == submission:
+            top = name.partition(".")[0]
+            if top not in allowed | own and top not in stdlib and top != "__future__":
+                raise ImportError(
+                    f"your code imports {name}, which this lesson does not allow: it may import "
+                    f"{', '.join(sorted(allowed - stdlib))} and the standard library. Write the "
+                    "function yourself (the checker's own modules are not available to it).",
+                    name=name)
+        return real(name, globals, locals, fromlist, level)
+    builtins.__import__ = guarded
+
+
 def student_error(exc: BaseException, submission: Path, what: str) -> str:
     """One paragraph naming the student's file and line, without the checker's own frames."""
     mine = [f for f in traceback.extract_tb(exc.__traceback__)
@@ -63,6 +104,10 @@ def main(job_path: str) -> None:
     spec.loader.exec_module(lesson)
 
     sys.path.insert(0, str(submission))
+    _guard_imports(set(job.get("imports", ["numpy"])), {Path(f).stem for f in job["files"]},
+                   submission)
+    budget = float(job.get("call_time_limit", 5.0))
+    stuck: dict = {}                 # (module, function) -> the call that ran out of time
     student = types.SimpleNamespace()
     for name in job["files"]:
         stem = Path(name).stem
@@ -85,12 +130,29 @@ def main(job_path: str) -> None:
             record(event="error", key=key, message=f"{module}.py has no function {function}(); "
                    "keep the starter file's function names and signatures.")
             return None
+        if (module, function) in stuck:   # it would only run out of time again
+            record(event="error", key=key, message=f"{module}.py: {label} was not called: "
+                   f"{stuck[module, function]} did not finish within {budget:g} s, its own "
+                   "time budget (the other functions still ran). Look for an infinite loop or "
+                   "a slow Python loop (use numpy arrays).")
+            return None
+        disarm = _call_timer(budget)
         try:
             value = fn(*args, **kwargs)
+            disarm()
+        except CallTimeout:
+            disarm()
+            stuck[module, function] = label
+            record(event="error", key=key, message=f"{module}.py: {label} did not finish "
+                   f"within {budget:g} s, its own time budget (the other functions still ran): "
+                   "look for an infinite loop or a slow Python loop (use numpy arrays).")
+            return None
         except TypeError as exc:
+            disarm()
             record(event="error", key=key, message=_call_error(exc, fn, submission, module, label))
             return None
         except BaseException as exc:  # noqa: BLE001
+            disarm()
             record(event="error", key=key, message=student_error(exc, submission, label))
             return None
         # Judged here, not by the student's code: what came back must be an array of numbers.

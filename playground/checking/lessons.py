@@ -47,6 +47,8 @@ class Lesson:
     points: dict
     time_limit: float = 20.0
     memory_limit_mb: int = 4096
+    call_time_limit: float = 5.0     # seconds for one student call (the whole run: time_limit)
+    imports: tuple = ("numpy",)      # what student code may import besides the standard library
     meta: dict = field(default_factory=dict)
 
     @property
@@ -117,7 +119,9 @@ def load(path: Path) -> Lesson:
                   student_files=list(meta["student_files"]), scenes=list(meta["scenes"]),
                   tolerance=dict(meta.get("tolerance", {})), points=dict(meta.get("points", {})),
                   time_limit=float(meta.get("time_limit", 20.0)),
-                  memory_limit_mb=int(meta.get("memory_limit_mb", 4096)), meta=meta)
+                  memory_limit_mb=int(meta.get("memory_limit_mb", 4096)),
+                  call_time_limit=float(meta.get("call_time_limit", 5.0)),
+                  imports=tuple(meta.get("imports", ["numpy"])), meta=meta)
 
 
 def all_lessons() -> list[Lesson]:

@@ -185,7 +185,8 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
     job = {"lesson_dir": str(lesson.path), "submission": str(copy),
            "files": [f for f in py_files if (copy / f).is_file()],
            "scenes": [s.to_dict() for s in scenes], "memory_limit_mb": lesson.memory_limit_mb,
-           "cpu_limit_s": lesson.time_limit + 1, "nproc": NPROC if uid is not None else None}
+           "cpu_limit_s": lesson.time_limit + 1, "nproc": NPROC if uid is not None else None,
+           "call_time_limit": lesson.call_time_limit, "imports": list(lesson.imports)}
     (workdir / "job.json").write_text(json.dumps(job))
     os.chmod(workdir / "job.json", 0o644)
     argv = [sys.executable, "-m", "playground.checking.child", str(workdir / "job.json")]

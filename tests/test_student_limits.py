@@ -1,0 +1,57 @@
+"""What the student's Python may do, the same in the sandbox and on a student's own machine
+without one: import only what the lesson allows, and each call has a time budget of its own, so
+an endless loop costs only that call."""
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from lesson_helpers import edit, get
+from playground.checking import bwrap, checker, lessons, sandbox
+
+LESSON = lessons.get("phong-table")
+MODES = [False] + ([True] if bwrap.problem() is None else [])
+
+
+@pytest.fixture
+def sub(tmp_path):
+    dest = tmp_path / "submission"
+    shutil.copytree(LESSON.solution_dir, dest)
+    return dest
+
+
+def check_in(sub, sandboxed: bool):
+    return checker.check(LESSON, sub, with_flip=False,
+                         started=sandbox.start_for(LESSON, sub, sandboxed))
+
+
+@pytest.mark.parametrize("sandboxed", MODES, ids=lambda s: "bwrap" if s else "plain")
+@pytest.mark.parametrize("line", ["from playground import brdf", "import playground.optics.brdf",
+                                  "from playground.optics.mapbuild import build",
+                                  "import scipy"])
+def test_imports_outside_the_allowed_list_fail_with_a_message(sub, sandboxed, line):
+    edit(sub / "phong.py", "import numpy as np\n", f"import numpy as np\n{line}\n")
+    v = check_in(sub, sandboxed)
+    for name in ("table", "texcoords"):
+        msg = "\n".join(get(v, name).messages)
+        assert not get(v, name).passed and "which this lesson does not allow" in msg, msg
+        assert "numpy and the standard library" in msg and "phong.py:3" in msg, msg
+
+
+@pytest.mark.parametrize("sandboxed", MODES, ids=lambda s: "bwrap" if s else "plain")
+def test_the_standard_library_and_numpy_stay_allowed(sub, sandboxed):
+    edit(sub / "phong.py", "import numpy as np\n",
+         "import math, functools, numpy.linalg\nimport numpy as np\n")
+    assert check_in(sub, sandboxed).passed
+
+
+@pytest.mark.parametrize("sandboxed", MODES, ids=lambda s: "bwrap" if s else "plain")
+def test_an_endless_loop_costs_only_its_own_call(sub, sandboxed):
+    edit(sub / "phong.py", "    c = np.linspace(-1.0, 1.0, size)\n",
+         "    c = np.linspace(-1.0, 1.0, size)\n    while True:\n        pass\n")
+    v = check_in(sub, sandboxed)
+    msg = "\n".join(get(v, "table").messages)
+    assert not get(v, "table").passed and "its own time budget" in msg, msg
+    assert f"within {LESSON.call_time_limit:g} s" in msg
+    assert get(v, "texcoords").passed and get(v, "shader").passed      # independent calls
