@@ -163,10 +163,12 @@ def command(profile: str, argv: list[str], *, ro: list = (), rw: list = (), env:
     uid the sandboxed process runs as."""
     exe = shutil.which("bwrap") or "bwrap"
     args = [exe, *_namespaces(uid), "--die-with-parent", "--new-session", "--hostname", "sandbox"]
-    args += _system_binds() + _python_binds()
+    # the private /tmp first: binds below it (a checkout or a virtual environment under /tmp,
+    # the grader's work folders) go on top of it, not under it
     args += ["--proc", "/proc", "--dev", "/dev",
              "--perms", "1777", "--size", str(TMP_BYTES), "--tmpfs", "/tmp",
              "--perms", "1777", "--size", str(SHM_BYTES), "--tmpfs", "/dev/shm"]
+    args += _system_binds() + _python_binds()
     if profile == "student":
         for part in STUDENT_PACKAGE:
             p = PACKAGE / part
@@ -197,8 +199,10 @@ def _open_parents(args: list[str]) -> list[str]:
              if a in ("--ro-bind", "--bind", "--dev-bind", "--symlink") and i + 2 < len(args)}
     mounts = binds | {Path(args[i + 1]) for i, a in enumerate(args)
                       if a in ("--tmpfs", "--proc", "--dev", "--dir") and i + 1 < len(args)}
+    def under_a_bind(q: Path) -> bool:          # q itself or a folder above it is bound
+        return any(a in binds for a in (q, *q.parents))
     made = {q for b in binds for q in b.parents if q != Path("/") and q not in mounts
-            and not any(q.is_relative_to(o) for o in binds)}
+            and not under_a_bind(q)}
     out = []
     for q in sorted(made, key=lambda q: len(q.parts)):
         out += ["--chmod", "0755", str(q)]

@@ -65,10 +65,12 @@ class StudentRun:
 class Handle:
     """A running child: :func:`wait` collects it."""
 
-    def __init__(self, proc, workdir: Path, timeout: float, reader: "frames.Reader", log, uid):
+    def __init__(self, proc, workdir: Path, timeout: float, reader: "frames.Reader", log, uid,
+                 own_uid=None):
         self.proc, self.workdir, self.timeout, self.reader, self.log = proc, workdir, timeout, \
             reader, log
         self.started, self.uid = time.perf_counter(), uid
+        self.own_uid = own_uid          # a spare uid taken for this child alone: given back
 
     def wait(self) -> StudentRun:
         return wait(self)
@@ -141,23 +143,33 @@ _uids: set = set()
 _uids_lock = threading.Lock()
 
 
-@contextlib.contextmanager
-def spare_uid():
+def take_uid():
     """As root, an unused uid for one sandbox (none that another of ours or any process uses),
-    so that RLIMIT_NPROC binds and sandboxes never share an owner; None otherwise."""
+    so that RLIMIT_NPROC binds and sandboxes never share an owner; None otherwise. Give it back
+    with :func:`release_uid`."""
     if os.geteuid() != 0:
-        yield None
-        return
+        return None
     with _uids_lock:
         running = {_owner(p) for p in os.listdir("/proc") if p.isdigit()}
         uid = next(u for u in range(SPARE_UID_BASE, SPARE_UID_BASE + 4000)
                    if u not in _uids and u not in running)
         _uids.add(uid)
+        return uid
+
+
+def release_uid(uid) -> None:
+    with _uids_lock:
+        _uids.discard(uid)
+
+
+@contextlib.contextmanager
+def spare_uid():
+    """:func:`take_uid` for the length of a ``with`` block."""
+    uid = take_uid()
     try:
         yield uid
     finally:
-        with _uids_lock:
-            _uids.discard(uid)
+        release_uid(uid)
 
 
 def _owner(pid: str):
@@ -169,16 +181,14 @@ def _owner(pid: str):
 
 def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = None,
           uid=None) -> Handle:
-    """Start the child. ``sandboxed``: True (bubblewrap, or StudentError-free failure: the
-    caller checked :func:`bwrap.problem`), False (a plain process: a student's own machine
-    without bubblewrap), None (bubblewrap where it works). ``uid``: as root, the uid to run as
-    (default: a spare one for this child's lifetime)."""
+    """Start the child. ``sandboxed``: True (bubblewrap; the caller checked
+    :func:`bwrap.problem`), False (a plain process: a student's own machine without
+    bubblewrap, or ``--no-sandbox``), None (bubblewrap where it works). ``uid``: as root, the
+    uid to run as (default: a spare one for this child's lifetime)."""
     if sandboxed is None:
         sandboxed = bwrap.problem() is None
-    own_uid = None
-    if sandboxed and uid is None and os.geteuid() == 0:
-        own_uid = spare_uid()
-        uid = own_uid.__enter__()
+    own_uid = take_uid() if sandboxed and uid is None else None
+    uid = own_uid if own_uid is not None else uid
     workdir = Path(tempfile.mkdtemp(prefix="playground-student-"))
     os.chmod(workdir, 0o755)
     copy = copy_submission(lesson, submission, workdir / "submission")
@@ -208,14 +218,18 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log_w, stderr=log_w,
                                 cwd="/tmp" if sandboxed else workdir, env=env,
                                 pass_fds=(results_w,), start_new_session=True)
+    except OSError:
+        for fd in (results_r, log_r):
+            os.close(fd)
+        release_uid(own_uid)
+        shutil.rmtree(workdir, ignore_errors=True)
+        raise
     finally:
         os.close(results_w)
         os.close(log_w)
     reader = frames.Reader(os.fdopen(results_r, "rb", buffering=0))
     log = frames.Tail(os.fdopen(log_r, "rb", buffering=0), LOG_CHARS)
-    h = Handle(proc, workdir, lesson.time_limit, reader, log, uid)
-    h.own_uid = own_uid
-    return h
+    return Handle(proc, workdir, lesson.time_limit, reader, log, uid, own_uid)
 
 
 def _scene_files(scenes) -> list[Path]:
@@ -264,8 +278,8 @@ def wait(h: Handle) -> StudentRun:
     run = StudentRun()
     timed_out = not _wait(h.proc, max(0.1, h.timeout - (time.perf_counter() - h.started)))
     _kill(h.proc)
-    if getattr(h, "own_uid", None) is not None:
-        h.own_uid.__exit__(None, None, None)
+    if h.own_uid is not None:
+        release_uid(h.own_uid)
     run.seconds = time.perf_counter() - h.started
     records = h.reader.finish()
     run.log = h.log.finish()
