@@ -630,7 +630,8 @@ def all_students(graded):
 
 def test_result_folders_hold_only_the_graders_files(graded):
     for results, names in ((graded["results"], graded["spec"]), (graded["short_results"], SHORT)):
-        assert sorted(os.listdir(results)) == ["gradebook.csv", "junit.xml", "report", "students"]
+        assert sorted(os.listdir(results)) == ["checks.csv", "gradebook.csv", "junit.xml", "report",
+                                           "students"]
         assert sorted(os.listdir(results / "students")) == sorted(safe_id(n) for n in names)
         for n in names:
             folder = results / "students" / safe_id(n)

@@ -86,3 +86,38 @@ def test_16bit_normal_map_keeps_all_bits(shared_data):
     codes = n * 65535
     np.testing.assert_allclose(codes, np.round(codes), atol=0.02)     # decoded as 16-bit codes
     assert np.abs(n * 255 - np.round(n * 255)).max() > 0.1            # ... finer than 8 bits
+
+
+@pytest.mark.parametrize("shape,columns", [((146, 518, 3), 100), ((600, 300, 4), 300),
+                                           ((20, 40, 3), 80), ((300, 300), 500)])
+def test_terminal_preview_fits_any_image(capfd, shape, columns):
+    """OpenImageIO's terminal output refuses images over 255 pixels: a check's 518×146 picture
+    made `--term` fail. Downscaled by a whole factor, one character cell a pixel."""
+    img = np.linspace(0, 1, int(np.prod(shape)), dtype=np.float32).reshape(shape)
+    images.show_in_terminal(img, columns=columns)
+    rows = [r for r in capfd.readouterr().out.split("\n") if "\x1b[" in r]
+    fit = images.fit_for_terminal(img, columns)
+    assert fit.shape[1] <= min(columns, 255) and fit.shape[0] <= 255
+    assert len(rows) == fit.shape[0] > 0
+    assert all(r.count("\x1b[48;2;") == fit.shape[1] for r in rows)
+    k = shape[1] // fit.shape[1]
+    assert np.allclose(fit[0, 0], img[:k, :k].reshape(-1, *img.shape[2:3]).mean(axis=0)
+                       if img.ndim == 3 else img[:k, :k].mean())
+
+
+
+def test_identical_pngs_are_kept_byte_for_byte(tmp_path):
+    """`playground figures` re-renders tracked PNGs: identical pixels must not rewrite them
+    (other encoder settings gave the same picture in different bytes, 17 kB → 24 kB)."""
+    img = np.random.default_rng(1).uniform(0, 1, (16, 24, 3)).astype(np.float32)
+    path = images.write(tmp_path / "fig.png", img)
+    old = path.read_bytes() + b""
+    path.write_bytes(old)                          # as committed, possibly by another encoder
+    before = path.stat().st_mtime_ns
+    images.write(path, img, keep_identical=True)
+    assert path.read_bytes() == old and path.stat().st_mtime_ns == before
+    changed = img.copy()
+    changed[3, 4] = [1.0, 0.0, 0.0]
+    images.write(path, changed, keep_identical=True)
+    assert path.stat().st_mtime_ns != before or path.read_bytes() != old
+    assert np.allclose(images.read(path)[3, 4], [1.0, 0.0, 0.0], atol=1e-3)

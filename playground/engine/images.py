@@ -65,14 +65,16 @@ def encode_srgb(linear) -> np.ndarray:
     return np.round(np.clip(px, 0, 1) * 255).astype(np.uint8)
 
 
-def write(path, image, half: bool = True, encoded: bool = False) -> Path:
+def write(path, image, half: bool = True, encoded: bool = False,
+          keep_identical: bool = False) -> Path:
     """Write by extension: .exr (half float unless half=False, zip), .hdr (float), .png (8-bit sRGB).
 
     ``encoded=True`` writes a PNG's values as display code values in [0, 1] without sRGB encoding
     (for pictures that are already display-referred, such as colour-mapped error maps).
 
     The file is written next to its final name and renamed, so a failed write never destroys an
-    existing file.
+    existing file. ``keep_identical``: an existing PNG whose pixels equal the new ones is left as
+    it is (its bytes too), so re-rendering tracked figures changes no file that did not change.
     """
     oiio = _oiio()
     path = Path(path)
@@ -91,6 +93,14 @@ def write(path, image, half: bool = True, encoded: bool = False) -> Path:
         fmt = oiio.HALF if (half and ext == ".exr") else oiio.FLOAT
     else:
         raise ImageError(f"{path}: unsupported output type {ext!r}; use .exr, .hdr or .png")
+    if keep_identical and ext == ".png" and path.is_file():
+        try:
+            old = read(path, raw=True)
+        except ImageError:
+            old = None
+        if old is not None and old.shape[:2] == data.shape[:2] and \
+                np.array_equal(np.round(old[..., :data.shape[2]] * 255).astype(np.uint8), data):
+            return path
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     spec = oiio.ImageSpec(data.shape[1], data.shape[0], data.shape[2], fmt)
@@ -112,14 +122,39 @@ def write(path, image, half: bool = True, encoded: bool = False) -> Path:
     return path
 
 
-def show_in_terminal(image) -> None:
-    """Print an image to the terminal with OpenImageIO's 'term' output (24-bit colour blocks)."""
+TERMINAL_MAX = 255                # OpenImageIO's terminal output refuses larger images
+
+
+def fit_for_terminal(image, columns: int | None = None) -> np.ndarray:
+    """The image box-filtered down by a whole factor until it is at most ``columns`` (default:
+    the terminal's width) and TERMINAL_MAX pixels wide and TERMINAL_MAX high: one character a
+    pixel."""
+    import shutil
+    a = np.asarray(image, dtype=np.float32)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    width = min(TERMINAL_MAX, columns or shutil.get_terminal_size((120, 40)).columns)
+    k = max(1, -(-a.shape[1] // max(1, width)), -(-a.shape[0] // TERMINAL_MAX))
+    if k == 1:
+        return a
+    h, w = a.shape[0] // k * k, a.shape[1] // k * k
+    return a[:h, :w].reshape(h // k, k, w // k, k, a.shape[2]).mean(axis=(1, 3))
+
+
+def show_in_terminal(image, columns: int | None = None) -> None:
+    """Print an image to the terminal with OpenImageIO's 'term' output (24-bit colour blocks),
+    downscaled to fit (see :func:`fit_for_terminal`)."""
     oiio = _oiio()
-    data = encode_srgb(np.asarray(image, dtype=np.float32)[..., :3])
+    a = fit_for_terminal(image, columns)
+    rgb = np.repeat(a, 3, axis=2) if a.shape[2] == 1 else a[..., :3]
+    data = np.ascontiguousarray(encode_srgb(rgb))
     spec = oiio.ImageSpec(data.shape[1], data.shape[0], 3, oiio.UINT8)
     spec.attribute("term:method", "24bit-space")
     out = oiio.ImageOutput.create("term")
-    if out is None or not out.open("out.term", spec):
-        raise ImageError(f"terminal preview unavailable ({oiio.geterror().strip()})")
+    if out is None:
+        raise ImageError("terminal preview unavailable "
+                         f"({oiio.geterror().strip() or 'no term output in this OpenImageIO'})")
+    if not out.open("out.term", spec):
+        raise ImageError(f"terminal preview unavailable ({out.geterror().strip() or 'refused'})")
     out.write_image(data)
     out.close()

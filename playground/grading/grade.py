@@ -60,23 +60,62 @@ def _submission_problems(folder: Path, lesson) -> str | None:
     return None
 
 
+def layout(folder: Path, lessons: list) -> tuple[dict, list[str]]:
+    """Where each lesson's files are in a student folder, and what the instructor should hear
+    about it. A lesson's files are in ``<lesson id>/``; files at the top are taken as one
+    lesson's when that folder is missing and their names are student files of that lesson and
+    of no other (``phong.py`` at the top is phong-table's). Folders that are no lesson are
+    named, with the lesson they look like."""
+    import difflib
+    sources = {l.id: folder / l.id for l in lessons}
+    notes: list[str] = []
+    try:
+        entries = sorted(os.listdir(folder)) if folder.is_dir() and not folder.is_symlink() else []
+    except OSError:
+        return sources, notes
+    ids = {l.id for l in lessons}
+    owners = {}
+    for l in lessons:
+        for f in l.student_files:
+            owners.setdefault(f, set()).add(l.id)
+    top = [e for e in entries if (folder / e).is_file()]
+    for lesson in lessons:
+        mine = [f for f in top if owners.get(f) == {lesson.id}]
+        if mine and not (folder / lesson.id).exists():
+            sources[lesson.id] = folder
+            notes.append(f"{', '.join(mine)} at the top of the folder taken as {lesson.id}/ "
+                         f"(files belong in {lesson.id}/)")
+    for e in entries:
+        if (folder / e).is_dir() and e not in ids:
+            like = difflib.get_close_matches(e, sorted(ids), n=1, cutoff=0.5)
+            notes.append(f"folder {e}/ is not a lesson and was not graded" +
+                         (f": did you mean {like[0]}/?" if like else
+                          f" (lessons: {', '.join(sorted(ids))})"))
+    stray = [f for f in top if f not in owners]
+    if stray:
+        notes.append(f"files at the top that belong to no lesson, not graded: {', '.join(stray)}")
+    return sources, notes
+
+
 def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
                   timeout: float | None, sandboxed: bool = True) -> list[dict]:
     """All lessons of one student in one grade child; a verdict per lesson, always.
     ``sandboxed``: bubblewrap for the student's Python and for the grade child (False: plain
     processes, for ``--no-sandbox`` — results without integrity)."""
     verdicts, todo = {}, []
+    sources, notes = layout(folder, lessons)
     for lesson in lessons:
         problem = (f"the student folder {display_name(folder.name)} is a symbolic link, not a "
                    "folder: nothing in it was graded." if folder.is_symlink() else
-                   _submission_problems(folder / lesson.id, lesson))
+                   _submission_problems(sources[lesson.id], lesson))
         if problem:
             verdicts[lesson.id] = failed_verdict(lesson, student, problem)
         else:
             todo.append(lesson)
     if todo:
-        verdicts.update(_run_child(student, folder, todo, out_dir, timeout, bool(sandboxed)))
+        verdicts.update(_run_child(student, sources, todo, out_dir, timeout, bool(sandboxed)))
     for v in verdicts.values():
+        v["notes"] = [display_name(n) for n in notes]     # shown in the report and the console
         # the folder name exactly (a str with surrogate escapes if it is not UTF-8: the HTML
         # report and the result files make it safe), and the id that names its result files;
         # a display name (U+FFFD for bad bytes) would give two such students one name
@@ -121,7 +160,7 @@ def _lines(stream, out: queue.Queue) -> None:
     out.put(None)
 
 
-def _run_child(student, folder, todo, out_dir, timeout, sandboxed) -> dict:
+def _run_child(student, sources, todo, out_dir, timeout, sandboxed) -> dict:
     t0 = time.monotonic()
     limit = timeout or sum(l.time_limit + 30 for l in todo)
     work = Path(tempfile.mkdtemp(prefix="playground-grade-"))
@@ -131,7 +170,7 @@ def _run_child(student, folder, todo, out_dir, timeout, sandboxed) -> dict:
         # the grader's own copy of the student's files: what the grade child reads (the
         # student's code, running elsewhere, cannot change it) and what the sandbox copies
         for lesson in todo:
-            sandbox.copy_submission(lesson, folder / lesson.id, work / "in" / lesson.id)
+            sandbox.copy_submission(lesson, sources[lesson.id], work / "in" / lesson.id)
         (work / "out").mkdir()
         if uid is not None:
             os.chown(work / "out", uid, uid)
@@ -314,8 +353,10 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
             v["student"], v["id"] = student, ids[student]
             if not sandboxed:
                 v["messages"] = [NO_SANDBOX] + list(v.get("messages", []))
+        notes = list(dict.fromkeys(n for v in vs for n in v.get("notes", [])))
         tick(f"{student}: " + ", ".join(f"{v['lesson']} {v['score']:g}/{v['max_score']:g}"
-                                        for v in vs) + (f" ({problem})" if problem else ""))
+                                        for v in vs) + (f" ({problem})" if problem else "")
+             + (f" — note: {'; '.join(notes)}" if notes else ""))
         return vs
 
     try:

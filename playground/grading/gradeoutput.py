@@ -129,6 +129,14 @@ def write_all(results: Path, verdicts: list[dict], lessons, warning: str | None 
             w.writerow([next(iter(mine.values()))["student"], sid] + row +
                        [sum(v["score"] for v in mine.values()),
                         sum(v["max_score"] for v in mine.values())])
+    with open(results / "checks.csv", "w", newline="", encoding="utf-8") as f:
+        # one row per student and check, for instructors who curve or weigh per check
+        w = _SafeWriter(f)
+        w.writerow(["student", "id", "lesson", "check", "status", "score", "max"])
+        for v in map(_shown, verdicts):
+            for c in v["checks"]:
+                w.writerow([v["student"], v["id"], v["lesson"], c["name"], c["status"],
+                            c["score"], c["max_score"]])
     junit(verdicts).write(results / "junit.xml", encoding="utf-8", xml_declaration=True)
     from .htmlreport import write_html
     # the exact folder name (surrogate escapes and all) keeps the report's pages apart

@@ -128,6 +128,10 @@ def _check(results_dir: Path, report_dir: Path, c: dict) -> str:
 
 def _student_page(results_dir: Path, report_dir: Path, name: str, verdicts: list[dict]) -> str:
     parts = ['<p><a href="index.html">&larr; class overview</a></p>', f"<h1>{_esc(name)}</h1>"]
+    notes = list(dict.fromkeys(n for v in verdicts for n in v.get("notes") or []))
+    if notes:
+        parts.append('<p class="notes"><strong>How the folder was read:</strong></p>'
+                     + _messages(notes))
     for v in verdicts:
         st = _status(v)
         output = str(v.get("student_output") or "")[-MAX_OUTPUT:]
@@ -141,6 +145,21 @@ def _student_page(results_dir: Path, report_dir: Path, name: str, verdicts: list
             + "".join(_check(results_dir, report_dir, c) for c in v.get("checks") or [])
             + "</section>")
     return _page(f"{name} — report", "\n".join(parts))
+
+
+def _provenance(by_student: dict[str, list[dict]]) -> str:
+    """When, with what and on what the class was graded: the date, the playground's version,
+    the renderer(s) the verdicts name."""
+    import datetime
+    from .. import __version__
+    renderers = sorted({str((v.get("renderer") or {}).get("renderer", "?")) for vs in
+                        by_student.values() for v in vs if v.get("renderer")}) or ["—"]
+    mesa = sorted({str((v.get("renderer") or {}).get("mesa_version") or "") for vs in
+                   by_student.values() for v in vs if v.get("renderer")} - {""})
+    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return (f'<p class="provenance">graded {_esc(when)} by playground {_esc(__version__)} on '
+            f'{_esc(", ".join(renderers))}' + (f" (Mesa {_esc(', '.join(mesa))})" if mesa else "")
+            + "</p>")
 
 
 def _index(lessons: list[str], by_student: dict[str, list[dict]]) -> str:
@@ -166,7 +185,7 @@ def _index(lessons: list[str], by_student: dict[str, list[dict]]) -> str:
         grid.append(f'<tr class="{"passed" if passed else ""}"><th><a href="{page_name(name)}">'
                     f'{_esc(name)}</a></th>{"".join(cells)}<td>{_esc(_score(total))}</td></tr>')
     return _page("Class report", f"<h1>Class report</h1>\n<p>students: {len(by_student)}, "
-                 f"lessons: {len(lessons)}</p>\n<h2>Lessons</h2>\n<table>{''.join(rows)}</table>\n"
+                 f"lessons: {len(lessons)}</p>\n{_provenance(by_student)}\n<h2>Lessons</h2>\n<table>{''.join(rows)}</table>\n"
                  f"<h2>Students</h2>\n<table>{''.join(grid)}</table>")
 
 

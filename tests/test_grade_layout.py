@@ -1,0 +1,70 @@
+"""How the grader reads a student folder it did not expect: folders that are no lesson are named
+(with the lesson they look like), files at the top are taken as the one lesson they belong to;
+the instructor hears of it in the console and the report. And the result files an instructor
+curves with: per-check rows, the report's provenance."""
+from __future__ import annotations
+
+import csv
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from playground.checking import lessons
+from playground.grading.grade import layout
+
+PHONG = lessons.get("phong-table")
+ALL = lessons.all_lessons()
+
+
+def test_layout_names_folders_that_are_no_lesson(tmp_path):
+    (tmp_path / "phong").mkdir()
+    (tmp_path / "notes").mkdir()
+    sources, notes = layout(tmp_path, ALL)
+    assert sources["phong-table"] == tmp_path / "phong-table"
+    assert any("phong/ is not a lesson" in n and "did you mean phong-table/?" in n for n in notes)
+    assert any("notes/ is not a lesson" in n and "lessons:" in n for n in notes)
+
+
+def test_layout_takes_top_level_files_as_their_lesson(tmp_path):
+    for f in PHONG.student_files:
+        shutil.copyfile(PHONG.solution_dir / f, tmp_path / f)
+    (tmp_path / "readme.txt").write_text("hi")
+    sources, notes = layout(tmp_path, ALL)
+    assert sources["phong-table"] == tmp_path
+    assert sources["envmaps"] == tmp_path / "envmaps"          # nothing of it at the top
+    assert any("taken as phong-table/" in n for n in notes)
+    assert any("belong to no lesson" in n and "readme.txt" in n for n in notes)
+    (tmp_path / "phong-table").mkdir()                          # a lesson folder wins
+    assert layout(tmp_path, ALL)[0]["phong-table"] == tmp_path / "phong-table"
+
+
+def test_grading_a_class_with_odd_folders(tmp_path):
+    cls = tmp_path / "class"
+    shutil.copytree(PHONG.solution_dir, cls / "dave" / "phong")          # misnamed folder
+    (cls / "erin").mkdir(parents=True)
+    for f in PHONG.student_files:                                        # files at the top
+        shutil.copyfile(PHONG.solution_dir / f, cls / "erin" / f)
+    r = subprocess.run([sys.executable, "-m", "playground", "grade", str(cls), "-o",
+                        str(tmp_path / "out"), "--lessons", "phong-table"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    lines = {line.split(" ", 1)[1].split(":", 1)[0]: line for line in r.stderr.splitlines()
+             if line.startswith("[")}
+    assert "phong-table 0/12" in lines["dave"] and "did you mean phong-table/?" in lines["dave"]
+    assert "phong-table 12/12" in lines["erin"] and "taken as phong-table/" in lines["erin"]
+    page = next((tmp_path / "out" / "report").glob("dave*.html")).read_text()
+    assert "did you mean phong-table/?" in page
+    index = (tmp_path / "out" / "report" / "index.html").read_text()
+    from playground import __version__
+    from playground.engine import gpu
+    assert f"by playground {__version__} on {gpu.info()['renderer']}" in index
+    assert re.search(r"graded \d{4}-\d\d-\d\d \d\d:\d\d UTC", index)
+    rows = list(csv.DictReader(open(tmp_path / "out" / "checks.csv", encoding="utf-8")))
+    assert len(rows) == 2 * (len(PHONG.points) - 1 + len(PHONG.scenes))
+    erin = [r for r in rows if r["student"] == "erin"]
+    assert {r["check"] for r in erin} == {"table", "texcoords", "shader"} | \
+        {f"image: {s}" for s in PHONG.scenes}
+    assert all(float(r["score"]) == float(r["max"]) for r in erin)
+    assert Path(tmp_path / "out" / "gradebook.csv").is_file()
