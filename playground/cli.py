@@ -17,19 +17,34 @@ class UsageError(Exception):
 
 
 def _fmt_figures(f: dict) -> str:
+    """The deciding figures of an image check, labelled: the max is the error after the
+    neighbourhood (the one compared with ``fail`` and ``hard_fail``), at the pixel the hints
+    name; the energy figures are the light of the brightest pixels and of the whole image,
+    relative to the reference's."""
     if "rms" not in f:
         return ""
+    k = 2 * int(f.get("neighbourhood", 1)) + 1
+    label = f"max ({k}×{k}{', rel.' if f.get('relative') else ''})"
     flip = f" FLIP {f['flip_mean']:.4f}" if f.get("flip_mean") is not None else ""
-    return (f"rms {f['rms']:.4f}  max {f['max']:.4f} @ {tuple(f['max_at'])}  "
-            f"over {f['percent_over_fail']:.2f}%{flip}")
+    energy = (f"  light: highlight {f['energy_highlight']:+.2%} image {f['energy_object']:+.2%}"
+              if "energy_highlight" in f else "")
+    nan = f"  NaN/Inf {f['nonfinite_pixels']} px" if f.get("nonfinite_pixels") else ""
+    return (f"rms {f['rms']:.4f}  {label} {f['max']:.4f} @ {tuple(f['max_at'])}  "
+            f"over {f['percent_over_fail']:.2f}%{energy}{nan}{flip}")
 
 
 def print_verdict(v, out_dir) -> None:
     from .grading.ids import terminal      # what the student's code printed may hold ESC
     print(f"{v.lesson}: {terminal(v.submission)}")
+    said: dict = {}                 # messages -> the check that said them first
     for c in v.checks:
         print(f"  {c.status.upper():4}  {c.name:34} {c.score:g}/{c.max_score:g}  "
               f"{_fmt_figures(c.figures)}")
+        key = tuple(c.messages)
+        if c.messages and key in said:      # e.g. one reason no image could be rendered
+            print(f"        - the same as for {said[key]}")
+            continue
+        said.setdefault(key, c.name)
         for m in c.messages:
             print("        - " + terminal(m, keep_lines=True).replace("\n", "\n          "))
     for m in v.messages:
@@ -45,6 +60,10 @@ def print_verdict(v, out_dir) -> None:
 def cmd_check(a) -> int:
     from .checking import sandbox
     lesson = lessons.get(a.lesson)
+    if not Path(a.submission).is_dir():
+        raise UsageError(f"{a.submission} is not a folder: pass the folder that holds your "
+                         f"{', '.join(lesson.student_files)} (start from a copy of "
+                         f"lessons/{lesson.id}/starter/).")
     # the student's child process first: it then runs while this one imports and sets up GL
     started = sandbox.start_for(lesson, Path(a.submission))
     from .checking.checker import check
@@ -67,7 +86,7 @@ def cmd_check_all(a) -> int:
     from .checking.checker import check
     rows, ok = [], True
     for lesson in lessons.all_lessons():
-        v = check(lesson, lesson.solution_dir, OUT / "check-all" / lesson.id)
+        v = check(lesson, lesson.require_solution("check-all"), OUT / "check-all" / lesson.id)
         images = [c for c in v.checks if c.kind == "image"]
         worst = max((c.figures.get("max_after_neighbourhood", float("inf")) for c in images),
                     default=float("nan"))
@@ -81,6 +100,44 @@ def cmd_check_all(a) -> int:
     for r in [head] + rows:
         print("  ".join(str(x).ljust(w) for x, w in zip(r, widths)))
     return 0 if ok and rows else 1
+
+
+def cmd_mutants(a) -> int:
+    from .checking import mutants
+    lesson = lessons.get(a.lesson)
+    lesson.require_solution(f"mutants {lesson.id}")
+    folder = Path(a.submissions) if a.submissions else mutants.submissions_dir(lesson)
+    if not folder.is_dir():
+        raise UsageError(f"no submissions for {lesson.id} at {folder} (the repository's "
+                         "tests/submissions/<lesson>/; --submissions DIR for another folder)")
+    progress = None if a.json or not sys.stdout.isatty() else (
+        lambda e: print(f"  checked {e.name}", file=sys.stderr))
+    result = mutants.run(lesson, folder, progress)
+    print(json.dumps(result, indent=2) if a.json else mutants.table(result))
+    return 0 if result["ok"] else 1
+
+
+def cmd_tolerances(a) -> int:
+    from .checking import mutants
+    ok = True
+    for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
+        lesson.require_solution("tolerances")
+        measured = mutants.measure_energy(lesson)
+        if a.write:
+            print(f"wrote {mutants.write_energy(lesson, measured)}", file=sys.stderr)
+            lesson = lessons.load(lesson.path)                  # the tolerances just written
+            for name, m in measured.items():
+                tol = lesson.tolerance_for(name)
+                m["tolerance_highlight"] = float(tol["energy_highlight"])
+                m["tolerance_object"] = float(tol["energy_object"])
+        ok &= all(m["tolerance_highlight"] >= m["measured_highlight"]
+                  and m["tolerance_object"] >= m["measured_object"] for m in measured.values())
+        if a.json:
+            print(json.dumps({"lesson": lesson.id, "multiple": mutants.MULTIPLE,
+                              "floor": mutants.FLOOR, "scenes": measured}, indent=2))
+        else:
+            print(mutants.tolerance_table(lesson, measured) + "\n")
+    return 0 if ok else 1
 
 
 def cmd_list(a) -> int:
@@ -102,7 +159,10 @@ def cmd_render(a) -> int:
         from .engine.images import load_latlong
         load_latlong(a.env)          # a clear error here, before any student code runs
         sc.extra["map"]["environment"] = str(Path(a.env).resolve())
-    img = render_submission(lesson, Path(a.submission) if a.submission else lesson.solution_dir,
+    if a.size:
+        sc.width, sc.height = a.size
+    img = render_submission(lesson, Path(a.submission) if a.submission else
+                            lesson.require_solution("render SCENE (without --submission)"),
                             [sc])[sc.name]
     images.write(a.output, img)
     print(f"wrote {a.output} ({sc.width}×{sc.height}, lesson {lesson.id})")
@@ -117,8 +177,10 @@ def cmd_figures(a) -> int:
     for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
         scenes = [scene.load(lesson.path / "figures" / f"{n}.toml")
                   for n in lesson.meta.get("figures", [])]
-        for name, img in render_submission(lesson, lesson.solution_dir, scenes).items():
-            print("wrote", images.write(lesson.path / "figures" / f"{name}.png", img))
+        solution = lesson.require_solution("figures")
+        for name, img in render_submission(lesson, solution, scenes).items():
+            print("wrote", images.write(lesson.path / "figures" / f"{name}.png", img,
+                                        keep_identical=True))
         composites = lesson.module("figures")          # a lesson's own figures.py, if any
         for path in composites.main(lesson.path / "figures") if composites else []:
             print("wrote", path)
@@ -128,6 +190,7 @@ def cmd_figures(a) -> int:
 def cmd_refs(a) -> int:
     from .checking import references
     for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
+        lesson.require_solution("refs")
         for name, what in references.make(lesson, a.only_missing, a.only_failed):
             print(f"{lesson.id}/{name}: {what}")
     return 0
@@ -135,9 +198,10 @@ def cmd_refs(a) -> int:
 
 def cmd_export(a) -> int:
     from .grading.export import export_student
+    from .grading.export import SETUP
     dest = export_student(Path(a.dir))
-    print(f"student pack written to {dest} (no solution/ folders); students run "
-          f"`pip install -e {dest}` and `playground check LESSON MY_DIR`")
+    print(f"student pack written to {dest} (no solution/ folders, its own README.md); students "
+          f"run `{SETUP}` in it, then `.venv/bin/playground check LESSON MY_DIR`")
     return 0
 
 
@@ -184,6 +248,7 @@ def cmd_doctor(a) -> int:
 def cmd_bench(a) -> int:
     if a.check_latency:
         from .bench import check_latency
+        lessons.get(a.lesson or "phong-table").require_solution("bench --check-latency")
         return check_latency(a.runs, a.lesson or "phong-table")
     if a.grade_throughput:
         from .bench import grade_throughput
@@ -192,11 +257,23 @@ def cmd_bench(a) -> int:
         raise UsageError("say what to measure: `playground bench --check-latency` or "
                          "`playground bench LESSON` (lessons with a bench.py)")
     from .bench import lesson_bench
-    return lesson_bench(lessons.get(a.lesson), OUT / "bench", a.quick, a.figures)
+    lesson = lessons.get(a.lesson)
+    lesson.require_solution(f"bench {lesson.id}")
+    return lesson_bench(lesson, OUT / "bench", a.quick, a.figures)
+
+
+def _size(text: str) -> tuple[int, int]:
+    w, sep, h = text.lower().partition("x")
+    if not (sep and w.isdigit() and h.isdigit() and 1 <= int(w) <= 16384 and 1 <= int(h) <= 16384):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a size like 1920x1080 (1 to 16384 "
+                                         "pixels each way)")
+    return int(w), int(h)
 
 
 def parser() -> argparse.ArgumentParser:
+    from . import __version__
     p = argparse.ArgumentParser(prog="playground", description=__doc__)
+    p.add_argument("--version", action="version", version=f"playground {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
     s = sub.add_parser("check", help="check a submission folder against a lesson's references")
     s.add_argument("lesson")
@@ -209,12 +286,28 @@ def parser() -> argparse.ArgumentParser:
     s.set_defaults(fn=cmd_check)
     s = sub.add_parser("check-all", help="render and check every lesson's reference solution")
     s.set_defaults(fn=cmd_check_all)
+    s = sub.add_parser("mutants", help="run a lesson's solution, starter and wrong and correct "
+                       "submissions through the checker: caught/passed per submission and check")
+    s.add_argument("lesson")
+    s.add_argument("--submissions", help="folder of submissions (default "
+                   "tests/submissions/LESSON; its CORRECT file names the correct ones)")
+    s.add_argument("--json", action="store_true", help="print the result as JSON")
+    s.set_defaults(fn=cmd_mutants)
+    s = sub.add_parser("tolerances", help="measure the energy figures of the solution shifted by "
+                       "half a pixel, and the energy tolerances they call for")
+    s.add_argument("lesson", nargs="?")
+    s.add_argument("--json", action="store_true")
+    s.add_argument("--write", action="store_true", help="write the tolerances the rule gives "
+                   "into the lesson's lesson.toml ([tolerance] table)")
+    s.set_defaults(fn=cmd_tolerances)
     s = sub.add_parser("list", help="list the lessons")
     s.set_defaults(fn=cmd_list)
     s = sub.add_parser("render", help="render any scene file to EXR, HDR or PNG")
     s.add_argument("scene")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--submission", help="render with these files instead of the lesson's solution")
+    s.add_argument("--size", type=_size, metavar="WxH",
+                   help="image size in pixels instead of the scene's [output], e.g. 1920x1080")
     s.add_argument("--env", help="a lat-long (2:1) HDR, EXR or PNG environment for scenes with a "
                    "[map] table, instead of the procedural default")
     s.add_argument("--term", action="store_true")
@@ -278,6 +371,11 @@ def main(argv=None) -> int:
     a = parser().parse_args(argv)
     try:
         return a.fn(a)
+    except BrokenPipeError:
+        # `playground … | head`: the reader has gone; say nothing more (Python's own advice:
+        # point stdout at /dev/null so the interpreter's last flush cannot fail either)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except (StudentError, ShaderError) as exc:
         print(f"error: {terminal(exc, keep_lines=True)}", file=sys.stderr)
         return 1

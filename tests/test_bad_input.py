@@ -126,6 +126,19 @@ def test_wrong_shape(sub):
     assert all("1-D" in m for m in image_messages(v))
 
 
+def test_table_shorter_than_asked_fails(sub):
+    # The lesson states the sizes it checks: a two-entry table [0, 1] is not judged at its own
+    # length (where it would be exact for any exponent), it is too short.
+    edit(sub / "phong.py", RETURN_TABLE, "    return np.array([0.0, 1.0])\n")
+    v = run_check(sub)
+    msg = messages(v, "table")
+    for sc in (LESSON.scene(n) for n in LESSON.scenes):
+        size = int(sc.table["size"])
+        assert f"returned 2 entries, fewer than the {size} asked for" in msg, size
+        assert f"fewer than the scene's {size}" in messages(v, f"image: {sc.name}")
+    assert passed(v, "texcoords") and passed(v, "shader")
+
+
 def test_nan_in_table(sub):
     edit(sub / "phong.py", RETURN_TABLE,
          "    with np.errstate(all='ignore'):\n"
@@ -199,7 +212,7 @@ def test_cli_printed_pass_does_not_reach_json(sub, tmp_path):
 
 def test_cli_missing_folder(tmp_path):
     r = cli("check", "phong-table", str(tmp_path / "MISSING_DIR"), "--no-images", cwd=tmp_path)
-    assert r.returncode == 1
+    assert r.returncode == 2                    # bad usage, as tests/test_cli.py has it
     assert "is not a folder" in r.stdout + r.stderr
     assert "Traceback" not in r.stdout + r.stderr
 

@@ -95,3 +95,74 @@ def test_export_student_pack_has_no_solutions(tmp_path):
     # and a second export into the same folder is refused without touching it
     r = pg("export-student", dest)
     assert r.returncode == 2 and "not empty" in r.stderr
+
+
+def test_the_pack_has_a_readme_for_students_and_says_what_needs_the_instructor(tmp_path):
+    dest = tmp_path / "pack"
+    r = pg("export-student", dest)
+    assert r.returncode == 0 and "bash tools/setup.sh" in r.stdout, r.stdout
+    readme = (dest / "README.md").read_text()
+    assert readme.startswith("# ") and "the student pack" in readme.splitlines()[0]
+    assert "bash tools/setup.sh" in readme and "check-all" not in readme.split("##")[0]
+    order = [line.split("`")[1] for line in readme.splitlines() if line.startswith("| ") and "`" in line]
+    assert order == [l.id for l in lessons.all_lessons()]
+    env = {"PYTHONPATH": str(dest), "PATH": "/usr/bin:/bin"}
+    for cmd in (["check-all"], ["figures"], ["refs"], ["bench", "torrance-sparrow"],
+                ["bench", "--check-latency"], ["mutants", "phong-table"], ["tolerances"],
+                ["render", str(dest / "lessons" / "phong-table" / "scenes" / "torus_phong_n5.toml"),
+                 "-o", str(tmp_path / "x.png")]):
+        r = subprocess.run([sys.executable, "-m", "playground", *cmd], capture_output=True,
+                           text=True, cwd=dest, env=env, timeout=120)
+        assert r.returncode == 2, (cmd, r.stdout, r.stderr)
+        assert r.stderr.count("\n") == 1 and "needs the instructor's copy" in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr
+
+
+def test_version_size_and_bad_folders(tmp_path):
+    r = pg("--version")
+    assert r.returncode == 0 and r.stdout.startswith("playground ")
+    r = pg("check", "phong-table", tmp_path / "nothing-here")
+    assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1, r.stdout + r.stderr
+    assert "is not a folder" in r.stderr and "starter" in r.stderr
+    (tmp_path / "file.txt").write_text("x")
+    assert pg("check", "phong-table", tmp_path / "file.txt").returncode == 2
+    scene = lessons.get("phong-table").path / "scenes" / "torus_phong_n5.toml"
+    r = pg("render", scene, "-o", tmp_path / "wide.exr", "--size", "96x40")
+    assert r.returncode == 0, r.stderr
+    assert images.read(tmp_path / "wide.exr").shape[:2] == (40, 96)
+    r = pg("render", scene, "-o", tmp_path / "bad.exr", "--size", "96")
+    assert r.returncode == 2 and "1920x1080" in r.stderr
+
+
+def test_a_closed_pipe_ends_quietly():
+    """`playground … | head`: no 'Broken pipe' error, no traceback."""
+    p = subprocess.Popen([sys.executable, "-m", "playground", "check", "phong-table",
+                          str(lessons.get("phong-table").path / "starter"), "--no-images"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.read(10)
+    p.stdout.close()                 # the reader goes away while the verdict is still printed
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 1 and err == "", err
+
+
+def test_term_shows_every_picture(tmp_path):
+    r = pg("check", "phong-table", lessons.get("phong-table").path / "starter", "--term",
+           "-o", tmp_path / "pics")
+    assert r.returncode == 1 and "terminal preview unavailable" not in r.stderr, r.stderr
+    assert r.stdout.count("\x1b[48;2;") > 1000
+
+
+def test_repeated_messages_are_said_once(tmp_path):
+    from playground.checking.submission import group_messages
+    assert group_messages(["t(1): x is 0", "t(2): x is 0", "u(3): y", "t(4): x is 0", "plain",
+                           "plain"]) == ["t(1): x is 0 (the same for t(2), t(4))", "u(3): y",
+                                         "plain"]
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    for f in lessons.get("phong-table").student_files:
+        (sub / f).write_text((SOLUTION / f).read_text())
+    (sub / "phong.py").write_text("raise RuntimeError('no tables today')\n")
+    r = pg("check", "phong-table", sub, "--no-images")
+    images_said = [line for line in r.stdout.splitlines() if "not rendered" in line]
+    assert len(images_said) == 1, r.stdout        # once, then "the same as for …"
+    assert r.stdout.count("the same as for image: ") == len(lessons.get("phong-table").scenes) - 1

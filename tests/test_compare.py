@@ -1,5 +1,6 @@
 """The image comparison: idiff-style thresholds, the neighbourhood tolerance, and the hints."""
 import numpy as np
+import pytest
 
 from playground.checking.compare import compare, neighbourhood_error
 from playground.checking.lessons import DEFAULT_TOLERANCE as TOL
@@ -102,3 +103,46 @@ def test_relative_tolerance_for_hdr_images():
     assert compare(sunny, ref, dict(tol, relative=True), with_flip=False).status == "pass"
     dim = ref + 0.05
     assert compare(dim, ref, dict(tol, relative=True), with_flip=False).status == "fail"
+
+
+# --- figures that agree (issue #11) ---------------------------------------------------------------
+
+def test_printed_max_is_the_deciding_error_at_the_hinted_pixel():
+    """A silhouette a pixel away has the largest plain difference but is forgiven; the max printed
+    is the error after the neighbourhood, and the hint's "largest difference" names its pixel."""
+    ref = disc()
+    a = disc(cx=33.0)                      # the edge one pixel away: large plain differences
+    a[40, 20] += 0.1                       # inside the disc: the deciding error
+    res = compare(a, ref, dict(TOL, hard_fail=0.05), with_flip=False)
+    f = res.figures
+    assert res.status == "fail"
+    assert f["max_plain"] > f["max"]                   # the edge, forgiven
+    assert f["max"] == f["max_after_neighbourhood"] == pytest.approx(float(res.error.max()))
+    assert f["max_at"] == [20, 40] and res.error[40, 20] == f["max"]
+    hint = next(h for h in res.hints if "largest difference" in h)
+    assert "x=20, y=40" in hint, res.hints
+
+
+def test_nan_pixels_are_counted_and_the_figures_stay_finite():
+    a = disc()
+    bad = a.copy()
+    bad[10, 12] = np.nan
+    bad[11, 12] = np.inf
+    bad[30, 30] += 0.1
+    res = compare(bad, a, TOL, with_flip=False)
+    f = res.figures
+    assert res.status == "fail" and f["nonfinite_pixels"] == 2
+    assert np.isfinite([f["rms"], f["mean"], f["max"], f["max_plain"]]).all()
+    assert f["max_plain"] == pytest.approx(0.1) and f["max_at"] == [30, 30]
+    assert f["max"] == res.error[30, 30] > 0.09        # less what the neighbours' range forgives
+    assert f["rms"] == pytest.approx(np.sqrt(0.01 / (64 * 64 - 2)))
+
+
+def test_verdict_line_labels_the_deciding_max():
+    from playground.cli import _fmt_figures
+    a = disc()
+    line = _fmt_figures(compare(a, a, TOL, with_flip=False).figures)
+    assert "max (3×3) 0.0000 @" in line and "light: highlight +0.00% image +0.00%" in line
+    line = _fmt_figures(compare(a, a, dict(TOL, neighbourhood=2, relative=True),
+                                with_flip=False).figures)
+    assert "max (5×5, rel.)" in line

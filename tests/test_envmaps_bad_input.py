@@ -167,3 +167,20 @@ def test_in_qualifiers_keep_the_signature(sub):
     edit(sub / "lookup.frag", "vec3 reflect_dir(vec3 n, vec3 v)", "vec3 reflect_dir(in vec3 n, in vec3 v)")
     v = lesson_helpers.checker.check(LESSON, sub, with_flip=False)
     assert v.passed, [(c.name, c.messages) for c in v.checks if not c.passed]
+
+
+def test_map_of_the_wrong_size_or_channels_says_which(sub):
+    """The lesson states the sizes it checks: a map with four channels, or of a size the call did
+    not ask for (a constant where res belongs), fails with the shape it must have."""
+    edit(sub / "maps.py", "    return np.stack(halves)\n",
+         "    m = np.stack(halves)\n    return np.concatenate([m, m[..., :1]], -1)   # RGBA\n")
+    edit(sub / "maps.py", "    c = 2 * _grid(res, samples).ravel() - 1\n",
+         "    res = 48\n    c = 2 * _grid(res, samples).ravel() - 1\n")
+    v = run_check(sub)
+    msg = messages(v, "paraboloid_map")
+    assert "must have shape (2, 64, 64, 3) (res = 64, RGB); yours has (2, 64, 64, 4)" in msg, msg
+    msg = messages(v, "cube_map")
+    assert "maps.cube_map(probe_environment, 21, 3) must have shape (6, 21, 21, 3)" in msg, msg
+    assert "yours has (6, 48, 48, 3)" in msg and "right for maps.cube_map(default_environment, " \
+        "48, 2)" in msg, msg
+    assert passed(v, "sphere_map") and passed(v, "lookup")

@@ -100,11 +100,16 @@ def test_every_module_is_in_a_wing_or_at_the_top():
 def test_wings_import_only_downwards():
     bad = [f"{a} imports {b}" for a, deps in graph().items() for b in deps
            if wing(b) != wing(a) and wing(b) not in ALLOWED[wing(a)]
-           and not (b == "playground" and wing(a) != "top")]
-    # a wing importing the package root would pull in whatever the root re-exports
-    bad += [f"{a} imports the package root" for a, deps in graph().items()
-            if "playground" in deps and wing(a) != "top"]
+           and b != "playground"]
     assert not bad, "\n".join(bad)
+
+
+def test_the_package_root_imports_nothing_eagerly():
+    """Any wing may read ``playground.__version__``: the root imports no wing when it is
+    imported (its optics re-exports load on first use)."""
+    tree = ast.parse((PACKAGE / "__init__.py").read_text())
+    eager = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
+    assert not eager, [ast.unparse(n) for n in eager]
 
 
 def test_no_import_cycles():

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from lesson_helpers import Verdicts, get, student_module, submission_tests
 from playground.checking import lessons
+from playground.checking.mutants import read_correct
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions" / "phong-table"
 LESSON = lessons.get("phong-table")
@@ -37,6 +39,18 @@ WRONG = {
     "no_gate": ("shader", "n·l <= 0"),
     "model_swapped": ("shader", "swapped"),
     "no_specular": ("shader", "no highlight"),
+    # blind spots of probes that never varied an input (issue 11), and the hints they get
+    "light_color_ignored": ("shader", "light's colour is missing"),
+    "ambient_lit": ("shader", "ambient term is multiplied by u_light_color"),
+    "diffuse_specular_swapped": ("shader", "u_diffuse and u_specular are swapped"),
+    "table_size_256_glsl": ("shader", "no hard-coded N"),
+    "spec_times_nl": ("shader", "multiplied by n·l"),
+    "specular_one_channel": ("shader", "uses one of its channels (.r)"),
+    "table_size_ignored_256": ("table", "fewer than the 1024 asked for"),
+    "srgb_table": ("table", "gamma-encoded"),
+    "table_endpoint_false": ("table", "last entry is not for c = +1"),
+    "texcoords_unit_interval": ("texcoords", "mapped into [0, 1]"),
+    "texcoords_first_view": ("texcoords", "one view direction for every vertex"),
 }
 
 # (submission, image check, a word of its hint): what the picture comparison says on its own
@@ -47,7 +61,9 @@ IMAGE_HINTS = [
     ("no_specular", "image: sphere_phong_n20_grazing", "darker"),
 ]
 
-CORRECT = ["float64_table", "table_2048", "analytic_shader"]
+# the correct-but-different submissions: tests/submissions/<lesson>/CORRECT, which
+# `playground mutants` reads too
+CORRECT = read_correct(SUBMISSIONS)
 
 verdict = Verdicts(LESSON).get       # one check per folder for the whole module
 
@@ -85,7 +101,8 @@ def test_unclamped_angle_table_is_told_to_clamp_too():
 
 
 def test_table_2048_really_ignores_the_size():
-    # The premise of the table_2048 case: the engine accepts any table length >= 2.
+    # The premise of the table_2048 case: a table longer than asked for is judged at its own
+    # length (a shorter one fails: tests/test_bad_input.py).
     mod = student_module(SUBMISSIONS / "table_2048", "phong.py")
     assert {len(mod.phong_table(e, s)) for e, s in ((5.0, 1024), (30.0, 256))} == {2048}
 
@@ -94,3 +111,69 @@ def test_analytic_shader_really_ignores_the_table():
     code = "\n".join(line.split("//")[0] for line in
                      (SUBMISSIONS / "analytic_shader" / "phong.frag").read_text().splitlines())
     assert "u_table" not in code and "u_exponent" in code
+
+
+# --- issue 11: the starter fails everything, every scene discriminates, probes vary every input -
+
+def test_starter_fails_every_check():
+    v = verdict(LESSON.path / "starter")
+    assert not [c.name for c in v.checks if c.passed]
+
+
+def test_every_scene_fails_for_some_wrong_submission():
+    """A scene that no modelled mistake fails discriminates nothing and is replaced."""
+    blind = [name for name in LESSON.scenes
+             if all(get(verdict(SUBMISSIONS / w), f"image: {name}").passed for w in WRONG)]
+    assert not blind
+
+
+def test_srgb_table_is_not_told_to_use_the_exponent():
+    # An sRGB-encoded lobe falls off like cos^(n/2.2); the hint names the gamma, not the exponent.
+    msgs = get(verdict(SUBMISSIONS / "srgb_table"), "table").messages
+    assert msgs and not any("exponent argument" in m for m in msgs), msgs
+
+
+def test_unit_interval_and_ungated_coordinates_get_different_hints():
+    a = set(get(verdict(SUBMISSIONS / "texcoords_unit_interval"), "texcoords").messages)
+    b = set(get(verdict(SUBMISSIONS / "no_gate_py"), "texcoords").messages)
+    assert a and b and not a & b
+
+
+def test_probes_vary_every_input():
+    """Every input the student's code reads takes a non-default, distinct value in some probe."""
+    calls, checks = LESSON.module("calls"), LESSON.module("checks")
+    common = {256, 1024}
+    scene_sizes = {calls.table_size(LESSON.scene(n)) for n in LESSON.scenes}
+    probe_sizes = {s for _, s in calls.TABLE_PROBES}
+    assert probe_sizes - common - scene_sizes and max(probe_sizes) > max(scene_sizes)
+    shader_sizes = [s for _, s in checks.PROBE_SHADER.values()]
+    assert len(set(shader_sizes)) == len(shader_sizes) and not set(shader_sizes) & common
+    mat = checks.PROBE_MATERIAL
+    colours = [tuple(mat[k]) for k in ("ambient", "diffuse", "specular", "light_color")]
+    assert len(set(colours)) == 4 and all(len(set(c)) == 3 for c in colours)   # coloured
+    channels = [x for c in colours for x in c]      # no channel 1 or shared: a white light, a
+    assert len(set(channels)) == 12 and 1.0 not in channels   # k_s = 1, one channel all tell
+    assert max(mat["light_color"]) > 1                                         # not unit
+    for lights in calls.PROBE_LIGHTS.values():
+        assert len(lights) >= 2
+        n, l, v, scale = calls.probe_inputs(lights)
+        assert len(np.unique(np.round(l, 6), axis=0)) >= 2
+        assert len(np.unique(np.round(v, 6), axis=0)) > len(v) // 2          # v per vertex
+        assert scale.min() < 0.9 and scale.max() > 1.1                       # unnormalised n
+
+
+def test_a_mistake_the_probe_cannot_tell_apart_names_nothing():
+    from playground.checking.diagnosis import name_mistake
+    got = np.zeros(4)
+    assert name_mistake(got, {"a": np.zeros(4), "b": np.zeros(4)}, 0.01, 1.0) is None
+    assert name_mistake(got, {"a": np.zeros(4), "b": np.ones(4)}, 0.01, 1.0) == ("a", 0.0)
+    assert name_mistake(got, {"a": np.full(4, 0.02)}, 0.01, 1.0) is None     # outside the bound
+
+
+def test_the_pack_carries_no_shader_to_copy():
+    """Outside solution/ (left out of the student pack) no GLSL file defines shade(), but the
+    starter's: no solution, or a solution plus a few uniforms, to copy."""
+    found = [p.relative_to(LESSON.path) for p in LESSON.path.rglob("*")
+             if p.suffix in (".glsl", ".frag", ".vert") and "vec3 shade(" in p.read_text()
+             and p.relative_to(LESSON.path).parts[0] not in ("solution", "starter")]
+    assert not found

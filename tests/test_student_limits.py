@@ -55,3 +55,12 @@ def test_an_endless_loop_costs_only_its_own_call(sub, sandboxed):
     assert not get(v, "table").passed and "its own time budget" in msg, msg
     assert f"within {LESSON.call_time_limit:g} s" in msg
     assert get(v, "texcoords").passed and get(v, "shader").passed      # independent calls
+
+
+@pytest.mark.parametrize("sandboxed", MODES, ids=lambda s: "bwrap" if s else "plain")
+def test_warnings_name_the_students_own_file(sub, sandboxed):
+    edit(sub / "phong.py", "    c = np.linspace(-1.0, 1.0, size)\n",
+         "    c = np.linspace(-1.0, 1.0, size)\n    np.log(np.zeros(1))\n")
+    v = check_in(sub, sandboxed)
+    assert "phong.py:" in v.log and "RuntimeWarning" in v.log, v.log
+    assert "playground-student-" not in v.log and "/tmp" not in v.log, v.log

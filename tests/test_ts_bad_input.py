@@ -52,6 +52,21 @@ def test_t1_table_1d(sub):
     assert all(passed(v, n) for n in ("t2", "texcoords", "shader"))
 
 
+def test_table_smaller_than_asked_fails(sub):
+    # The lesson states the sizes it checks: a 2 × 2 T1 is not judged at its own size, it is too
+    # small, for the scenes (whose images are then not rendered) and for the probe.
+    edit(sub / "ts.py", "    return fresnel(c, eta)[:, None] * beckmann(c, m)[None, :]\n",
+         "    c = c[[0, -1]]\n    return fresnel(c, eta)[:, None] * beckmann(c, m)[None, :]\n")
+    v = run_check(sub)
+    msg = messages(v, "t1")
+    for size in table_sizes() | {LESSON.module("calls").T1_PROBE[2]}:
+        assert f"returned 2 × 2 entries, fewer than the {size} × {size} asked for" in msg, size
+    for name in LESSON.scenes:
+        size = int(LESSON.scene(name).table["size"])
+        assert f"fewer than the scene's {size} × {size}" in messages(v, f"image: {name}")
+    assert all(passed(v, n) for n in ("t2", "texcoords", "shader"))
+
+
 def test_non_square_table(sub):
     edit(sub / "ts.py", "    t[:, 0] = 0.0\n    return t\n",
          "    t[:, 0] = 0.0\n    return t[:, ::2]\n")

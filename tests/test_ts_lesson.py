@@ -8,10 +8,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from lesson_helpers import Verdicts, get, student_module, submission_tests
 from playground.checking import lessons
+from playground.checking.mutants import read_correct
 
 SUBMISSIONS = Path(__file__).resolve().parent / "submissions" / "torrance-sparrow"
 LESSON = lessons.get("torrance-sparrow")
@@ -37,6 +39,19 @@ WRONG = {
     "shader_t2_lookup_swapped": {"shader": "u_t2 is looked up with its coordinates swapped"},
     "shader_lookups_swapped": {"shader": "the tables are looked up with their coordinates swapped"},
     "shader_no_specular": {"shader": "no highlight"},
+    # blind spots of probes that never varied an input (issue 11), and the hints they get
+    "shader_light_color_ignored": {"shader": "light's colour is missing"},
+    "shader_specular_ignored": {"shader": "not multiplied by u_specular"},
+    "shader_t2_size_for_both": {"shader": "each table has its own size"},
+    "shader_size_256": {"shader": "no hard-coded N"},
+    "shader_spec_times_cos_alpha": {"shader": "multiplied by cos α"},
+    "shader_diffuse_one_channel": {"shader": "uses one of its channels (.r)"},
+    "t2_edge_not_zero": {"t2": "T2 must be 0 where cos β = 0"},
+    "g1_k_equals_m": {"t2": "k is m √(2/π), not m"},
+    "t1_size_ignored_256": {"t1": "fewer than the 1024 × 1024 asked for"},
+    "t1_eta_ignored": {"t1": "ignores the eta argument"},
+    "texcoords_first_view": {"texcoords": "one view direction for every vertex"},
+    "texcoords_clamped": {"texcoords": "clamped to [0, 1]"},
 }
 
 # (submission, image check, a word of its hint): what the picture comparison says on its own
@@ -48,7 +63,9 @@ IMAGE_HINTS = [
     ("schlick_fresnel", "image: sphere_m030_grazing", "darker"),
 ]
 
-CORRECT = ["float64_alt", "big_tables", "analytic_shader"]
+# the correct-but-different submissions: tests/submissions/<lesson>/CORRECT, which
+# `playground mutants` reads too
+CORRECT = read_correct(SUBMISSIONS)
 
 verdict = Verdicts(LESSON).get       # one check per folder for the whole module
 
@@ -75,8 +92,9 @@ def test_wrong_submission_fails_with_fitting_hint(name):
 
 
 def test_big_tables_really_ignore_the_size():
-    # The premise of the big_tables case: the engine takes any square table of at least 2×2 and
-    # judges it against the truth at its own size.
+    # The premise of the big_tables case: the engine takes any square table of at least the size
+    # asked for and judges it against the truth at its own size (a smaller one fails:
+    # tests/test_ts_bad_input.py).
     mod = student_module(SUBMISSIONS / "big_tables", "ts.py")
     for size in (16, 128):
         assert mod.t1_table(0.3, 1.5, size).shape == (2 * size, 2 * size)
@@ -92,3 +110,59 @@ def test_analytic_shader_really_ignores_the_tables():
                      (SUBMISSIONS / "analytic_shader" / "ts.frag").read_text().splitlines())
     assert "u_t1" not in code and "u_t2" not in code
     assert "u_roughness" in code and "u_eta" in code
+
+
+# --- issue 11: the starter fails everything, every scene discriminates, probes vary every input -
+
+def test_starter_fails_every_check():
+    v = verdict(LESSON.path / "starter")
+    assert not [c.name for c in v.checks if c.passed]
+
+
+def test_every_scene_fails_for_some_wrong_submission():
+    """A scene that no modelled mistake fails discriminates nothing and is replaced."""
+    blind = [name for name in LESSON.scenes
+             if all(get(verdict(SUBMISSIONS / w), f"image: {name}").passed for w in WRONG)]
+    assert not blind
+
+
+def test_probes_vary_every_input():
+    """Every input the student's code reads takes a non-default, distinct value in some probe."""
+    calls, checks = LESSON.module("calls"), LESSON.module("checks")
+    scenes = [LESSON.scene(n) for n in LESSON.scenes]
+    common = {128, 256, 1024}
+    scene_sizes = {int(sc.table["size"]) for sc in scenes}
+    assert calls.T1_PROBE[2] != calls.T2_PROBE[1]
+    assert not {calls.T1_PROBE[2], calls.T2_PROBE[1]} & (common | scene_sizes)
+    assert calls.T1_PROBE[1] not in {float(sc.material.get("eta", 1.5)) for sc in scenes}
+    runs = checks.probe_runs()
+    shapes = [(t1.shape, t2.shape) for _, _, _, _, t1, t2 in runs]
+    assert any(s1[0] == 1 for s1, _ in shapes)                    # T1 as one row, 1 × N
+    for s1, s2 in shapes:
+        assert s1[1] != s2[1] and not {s1[1], s2[1]} & common      # T1 and T2 sizes differ
+    mat = checks.PROBE_MATERIAL
+    colours = [tuple(mat[k]) for k in ("ambient", "diffuse", "specular", "light_color")]
+    assert len(set(colours)) == 4 and all(len(set(c)) == 3 for c in colours)   # coloured
+    channels = [x for c in colours for x in c]      # no channel 1 or shared: a white light, a
+    assert len(set(channels)) == 12 and 1.0 not in channels   # k_s = 1, one channel all tell
+    assert max(mat["light_color"]) > 1 and mat["specular"] != [1.0, 1.0, 1.0]
+    _, n, l, v, _, _ = runs[0]
+    assert len(np.unique(np.round(l, 6), axis=0)) >= 4
+    assert len(np.unique(np.round(v, 6), axis=0)) > len(v) // 2               # v per row
+    assert np.any(np.all(np.isclose(l, -v), axis=1))                           # l = −v
+    lengths = np.linalg.norm(n, axis=1)
+    assert lengths.min() < 0.9 and lengths.max() > 1.1                         # unnormalised n
+
+
+def test_shader_no_gate_really_has_no_branch():
+    code = (SUBMISSIONS / "shader_no_gate" / "ts.frag").read_text()
+    assert "if (" not in code and "> 0.0 &&" not in code
+
+
+def test_the_pack_carries_no_shader_to_copy():
+    """Outside solution/ (left out of the student pack) no GLSL file defines shade(), but the
+    starter's: no solution, or a solution plus a few uniforms, to copy."""
+    found = [p.relative_to(LESSON.path) for p in LESSON.path.rglob("*")
+             if p.suffix in (".glsl", ".frag", ".vert") and "vec3 shade(" in p.read_text()
+             and p.relative_to(LESSON.path).parts[0] not in ("solution", "starter")]
+    assert not found

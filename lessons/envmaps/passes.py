@@ -34,7 +34,8 @@ def student_map(ctx, scene, what=None) -> np.ndarray:
     want = SHAPES[s["kind"]](int(s["res"]))
     got = ctx.numeric(ctx.output(map_key(scene), what), what, ndim=len(want))
     if got.shape != want:
-        raise StudentError(f"{what} must have shape {want}; yours has {got.shape}.")
+        raise StudentError(f"{what} must have shape {want} (res = {int(s['res'])}, RGB); yours has "
+                           f"{got.shape}.")
     return got
 
 

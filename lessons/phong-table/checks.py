@@ -1,46 +1,56 @@
 """Lesson phong-table, the checks: the student's table and texture coordinates against the
-truth, and a probe of the student's shade() on the GPU."""
+truth, and a probe of the student's shade() on the GPU.
+
+Hints name a mistake only when its model explains the result within a stated bound and better
+than every other model (diagnosis.name_mistake): the table within 10× its tolerance, the texture
+coordinates within 10× theirs, the shader within 2× its tolerance. Otherwise a check gives the
+numbers, with the inputs that explain them.
+"""
 from __future__ import annotations
 
 import numpy as np
 
-from playground.checking.diagnosis import explain
+from playground.checking.diagnosis import name_mistake
 from playground.checking.submission import Check, messages, numeric_check
 from playground.engine import render as rnd
 
-from .calls import PROBE_LIGHTS, probe_inputs, table_key
+from .calls import PROBE_LIGHTS, probe_inputs, table_requests
 from .passes import probe_shade
-from .truth import (SHADER_MISTAKES, shade_truth, table_mistakes, table_truth, texcoord_mistakes,
-                    texcoords_truth)
+from .truth import (SHADER_MISTAKES, shade_truth, shader_hint, table_mistakes,
+                    table_truth, texcoord_mistakes, texcoords_truth)
 
-PROBE_EXPONENT, PROBE_TABLE = 20.0, 256
-PROBE_MATERIAL = {"ambient": [0.02, 0.02, 0.02], "diffuse": [0.3, 0.2, 0.1],
-                  "specular": [0.7, 0.7, 0.7], "light_color": [1.0, 1.0, 1.0]}
+# The shader probe: per model its own table (exponent, size), neither size 256 nor 1024 nor
+# the other's; a coloured light brighter than 1 and coloured, distinct material terms, so a
+# hard-coded size, a missing or misplaced colour or two swapped uniforms change the answer.
+PROBE_SHADER = {"phong": (8.0, 97), "blinn": (12.0, 181)}
+PROBE_MATERIAL = {"ambient": [0.06, 0.03, 0.09], "diffuse": [0.35, 0.2, 0.1],
+                  "specular": [0.5, 0.7, 0.9], "light_color": [1.3, 0.95, 0.6]}
 TABLE_TOL, COORD_TOL, SHADER_TOL = 1e-3, 1e-4, 0.01
+TABLE_BOUND, COORD_BOUND, SHADER_BOUND = 10 * TABLE_TOL, 10 * COORD_TOL, 2 * SHADER_TOL
 
 
 def _scenes(ctx):
     return [ctx.lesson.scene(n) for n in ctx.lesson.scenes]
 
 
-def _table_messages(ctx, scene) -> list[str]:
-    exponent, size = float(scene.material["exponent"]), int(scene.table.get("size", 256))
+def _table_messages(ctx, key, exponent, size) -> list[str]:
     what = f"phong_table({exponent:g}, {size})"
-    t = ctx.numeric(ctx.output(table_key(scene), what), what, ndim=1)
-    if len(t) < 2:
-        return [f"{what} must have at least 2 entries; yours has {len(t)}."]
+    t = ctx.numeric(ctx.output(key, what), what, ndim=1)
+    if len(t) < size:
+        return [f"{what} returned {len(t)} entries, fewer than the {size} asked for: return "
+                "`size` entries (np.linspace(-1, 1, size)); the checker asks for the sizes the "
+                "scenes and its probes need."]
     truth = table_truth(exponent, len(t))
     err = np.abs(t - truth).max()
     if err <= TABLE_TOL:
         return []
     c = np.linspace(-1, 1, len(t))
-    # Whole-table mistakes first: when one explains the table (and better than the truth does),
-    # its hint alone is shown, since the end-point and sign messages below would only list its
-    # symptoms (T(1) = 0, T(-1) = 1).
-    for hint, preds in table_mistakes(exponent, len(t), truth):
-        e = min(np.abs(t - p).max() for p in preds)
-        if e <= 10 * TABLE_TOL and e < 0.5 * err:
-            return [f"{what}: {hint}"]
+    # Whole-table mistakes first: when one explains the table (and better than the truth and
+    # every other model do), its hint alone is shown, since the end-point and sign messages
+    # below would only list its symptoms (T(1) = 0, T(-1) = 1).
+    found = name_mistake(t, dict(table_mistakes(exponent, len(t), truth)), TABLE_BOUND, err)
+    if found:
+        return [f"{what}: {found[0]}"]
     msgs = []
     if abs(t[-1] - 1) > TABLE_TOL:
         guess = next((f" (did you divide by {name}?)" for name, f in
@@ -60,49 +70,71 @@ def _table_messages(ctx, scene) -> list[str]:
                         f"{exponent:g}: use the exponent argument.")
     if not msgs:
         i = int(np.argmax(np.abs(t - truth)))
-        msgs.append(f"entry {i} (c = {c[i]:.4f}) is {t[i]:.5g}, expected {truth[i]:.5g}.")
+        msgs.append(f"entry {i} (c = {c[i]:.4f}) is {t[i]:.5g}, expected {truth[i]:.5g} "
+                    f"(largest error {err:.3g}, tolerance {TABLE_TOL:g}).")
     return [f"{what}: {m}" for m in msgs]
 
 
 def _coords_messages(ctx, key, n, l, v, model, what) -> list[str]:
     got = ctx.numeric(ctx.output(key, what), what, ndim=1, length=len(n))
+    l = np.broadcast_to(l, np.shape(n))
     truth = texcoords_truth(n, l, v, model)
-    if np.abs(got - truth).max() <= COORD_TOL:
+    err = np.abs(got - truth).max()
+    if err <= COORD_TOL:
         return []
-    preds = texcoord_mistakes(n, l, v, model)
-    for msg, pred in preds.items():
-        if np.abs(got - pred).max() <= 10 * COORD_TOL:
-            return [f"{what}: {msg}"]
+    found = name_mistake(got, texcoord_mistakes(n, l, v, model), COORD_BOUND, err)
+    if found:
+        return [f"{what}: {found[0]}"]
     i = int(np.argmax(np.abs(got - truth)))
-    return [f"{what}: vertex {i} (n = {np.round(n[i], 3)}) gives {got[i]:.5g}, expected "
-            f"{truth[i]:.5g}."]
+    return [f"{what}: vertex {i} (n = {np.round(n[i], 3)}, l = {np.round(l[i], 3)}, "
+            f"v = {np.round(v[i], 3)}) gives {got[i]:.5g}, expected {truth[i]:.5g} (largest "
+            f"error {err:.3g}, tolerance {COORD_TOL:g})."]
 
 
 def _probe_shader(ctx):
-    """The student's shade() on the probe inputs; returns (got per model, inputs)."""
-    n, l, v, scale = probe_inputs()
+    """The student's shade() on the probe inputs, per model with its own table:
+    {model: (got, table)}, and the inputs (n, l, v)."""
+    n, l, v, scale = probe_inputs([x for lights in PROBE_LIGHTS.values() for x in lights])
     n_in = n * scale                      # unnormalised, as interpolated normals are
-    table = table_truth(PROBE_EXPONENT, PROBE_TABLE)
-    got = probe_shade(ctx, n_in, l, v, table, PROBE_MATERIAL, PROBE_EXPONENT, ("phong", "blinn"))
-    return got, (n_in, l, v, table)
+    out = {}
+    for model, (exponent, size) in PROBE_SHADER.items():
+        table = table_truth(exponent, size)
+        got = probe_shade(ctx, n_in, l, v, table, PROBE_MATERIAL, exponent, (model,))[model]
+        out[model] = (got, table)
+    return out, (n_in, l, v)
 
 
 def _shader_messages(ctx) -> list[str]:
-    got, (n, l, v, table) = _probe_shader(ctx)
+    got_by_model, (n, l, v) = _probe_shader(ctx)
     msgs = []
-    for model, out in got.items():
+    for model, (out, table) in got_by_model.items():
+        where = lambda i: (f"n = {np.round(n[i], 3)}, l = {np.round(l[i], 3)}, "  # noqa: E731
+                           f"v = {np.round(v[i], 3)}")
         if not np.isfinite(out).all():
             i = int(np.argmin(np.isfinite(out).all(axis=1)))
-            msgs.append(f"phong.frag ({model}): shade() returns NaN/Inf for n = {np.round(n[i], 3)}, "
-                        f"l = {np.round(l[i], 3)}: normalize() of a zero vector or pow() of a "
-                        "negative base?")
+            msgs.append(f"phong.frag ({model}): shade() returns NaN/Inf for {where(i)}: "
+                        "normalize() of a zero vector or pow() of a negative base?")
             continue
-        hint = explain(out, lambda m: shade_truth(n, l, v, model, table, PROBE_MATERIAL, m),
-                       SHADER_MISTAKES, SHADER_TOL,
-                       lambda i: f"n = {np.round(n[i], 3)}, l = {np.round(l[i], 3)}, "
-                                 f"v = {np.round(v[i], 3)}")
-        if hint is not None:
-            msgs.append(f"phong.frag ({model}): {hint}")
+        exponent, size = PROBE_SHADER[model]
+        mat = {**PROBE_MATERIAL, "exponent": exponent}
+        truth = shade_truth(n, l, v, model, table, mat)
+        diff = np.abs(out - truth).max(axis=1)
+        if diff.max() <= SHADER_TOL:
+            continue
+        preds: dict = {}
+        for name in SHADER_MISTAKES:
+            preds.setdefault(shader_hint(name, size), []).append(
+                shade_truth(n, l, v, model, table, mat, name))
+        found = name_mistake(out, preds, SHADER_BOUND, diff.max())
+        if found:
+            msgs.append(f"phong.frag ({model}): {found[0]}")
+            continue
+        i = int(np.argmax(diff))
+        msgs.append(f"phong.frag ({model}): at {where(i)} yours is {np.round(out[i], 4)}, "
+                    f"expected {np.round(truth[i], 4)} (largest error {diff.max():.3g}, "
+                    f"tolerance {SHADER_TOL:g}; {int((diff > SHADER_TOL).sum())} of {len(diff)} "
+                    f"test inputs are off; table of {size} entries, exponent {exponent:g}, "
+                    f"light colour {PROBE_MATERIAL['light_color']}).")
     return msgs
 
 
@@ -114,11 +146,14 @@ def early_checks(ctx) -> list[Check]:
 
 def numeric_checks(ctx) -> list[Check]:
     pts = ctx.lesson.points
-    tables = {table_key(sc): sc for sc in _scenes(ctx)}       # each exponent and size once
-    table_msgs = [m for sc in tables.values() for m in messages(_table_messages, ctx, sc)]
-    n, l, v, _ = probe_inputs()
-    jobs = [(f"probe/texcoords/{m}", n, light[None], v, m,
-             f"texcoords(…, model={m!r}) on test normals") for m, light in PROBE_LIGHTS.items()]
+    table_msgs = [m for key, e, s in table_requests(_scenes(ctx))
+                  for m in messages(_table_messages, ctx, key, e, s)]
+    jobs = []
+    for model, lights in PROBE_LIGHTS.items():
+        for i, light in enumerate(lights):
+            n, _, v, _ = probe_inputs(light)
+            jobs.append((f"probe/texcoords/{model}/{i}", n, light[None], v, model,
+                         f"texcoords(…, model={model!r}) on test normals (light {i + 1})"))
     for sc in _scenes(ctx):
         if sc.render.get("path") == "vertex":
             s = rnd.setup(sc)

@@ -10,7 +10,7 @@ from playground.checking.submission import StudentError
 from playground.engine import render as rnd
 from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
 
-from .calls import table_key
+from .calls import table_key, table_size
 
 HERE = Path(__file__).resolve().parent
 
@@ -41,8 +41,11 @@ def render(scene, ctx) -> np.ndarray:
     s = rnd.setup(scene)
     mat, model = dict(scene.material), scene.material.get("model", "phong")
     mat["light_color"] = s.lights[0].color
-    what = f"phong_table({float(mat['exponent']):g}, {int(scene.table.get('size', 256))})"
+    what = f"phong_table({float(mat['exponent']):g}, {table_size(scene)})"
     table = ctx.numeric(ctx.output(table_key(scene), what), what, ndim=1)
+    if len(table) < table_size(scene):
+        raise StudentError(f"{what} returned {len(table)} entries, fewer than the scene's "
+                           f"{table_size(scene)} ([table] size).")
     precision = scene.table.get("precision", "float32")
     path = scene.render.get("path", "pixel")
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
@@ -55,6 +58,9 @@ def render(scene, ctx) -> np.ndarray:
             size = len(table)
             # s' = c (N-1)/(2N) + 1/2 puts c = ±1 on the end texels' centres; t' = 1/2
             uniforms["u_texture_matrix0"] = ((size - 1) / (2 * size), 0.0, 0.5, 0.5)
+            # GL_MODULATE by the texture environment colour k_s L_light, clamped as GL does
+            uniforms["u_specular"] = tuple(np.clip(np.asarray(mat["specular"], dtype=float)
+                                                   * np.asarray(mat["light_color"]), 0.0, 1.0))
             geo = rnd.gpu_geometry(s.mesh, a_texcoord0=coords)
             run(Pass(VERTEX_PATH, target, geo, uniforms=uniforms, textures={"u_table": tex}))
         else:

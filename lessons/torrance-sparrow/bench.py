@@ -30,6 +30,9 @@ HERE = Path(__file__).resolve().parent
 SIZES = (16, 32, 64, 128, 256, 512)
 PRECISIONS = ("uint8", "float16", "float32")
 GRAZING = 0.2                                   # the grazing band: pixels with cos β below this
+# The per-pixel analytic shade(), a solution too: it lives with the solution, out of the student
+# pack (playground export-student leaves solution/ out)
+ANALYTIC_SHADER = HERE / "solution" / "analytic_shade.glsl"
 
 
 def _solution():
@@ -105,19 +108,19 @@ def speed_error(out: Path, quick: bool) -> list[dict]:
             for size in sizes:
                 eight = precision == "uint8"
                 # scale factors on throughout: restored by blending passes (per vertex, 1999)
-                # or in the shader (per pixel), so tables in [0, 1] do not clamp
+                # or folded into k_s for the solution's own shade() (per pixel), so tables in
+                # [0, 1] do not clamp
                 sc = _variant(base, base.name, table={"size": size, "precision": precision,
                                                      "scale": True},
                               render={"path": path,
                                       "framebuffer": "uint8" if eight and path != "pixel"
                                       else "float32"})
-                shader = HERE / "shaders" / "scaled_shade.glsl" if path == "pixel" else None
                 rows.append({"path": label, "precision": precision, "size": size,
-                             **_measure(lesson, sol, sc, ref, grazing, repeats, shader)})
+                             **_measure(lesson, sol, sc, ref, grazing, repeats)})
     sc = _variant(base, base.name, table={"size": 16}, render={"path": "pixel"})
     rows.append({"path": "per-pixel analytic", "precision": "float32", "size": 0,
                  **_measure(lesson, sol, sc, ref, grazing, repeats,
-                            HERE / "shaders" / "analytic_shade.glsl")})
+                            ANALYTIC_SHADER)})
     ms = pyrender_frame_ms(base, repeats)
     if ms is not None:
         rows.append({"path": "pyrender (baseline, its own PBR shading)", "precision": "float32",
@@ -209,7 +212,7 @@ def singularity(out: Path, m: float = 0.2) -> list[dict]:
         for label, precision, scale in configs:
             v_sc = _variant(sc, sc.name, table={"size": 256, "precision": precision, "scale": scale},
                             render={"path": "pixel", "framebuffer": "float32"})
-            ctx = _BenchContext(lesson, _outputs(sol, v_sc), HERE / "shaders" / "scaled_shade.glsl")
+            ctx = _BenchContext(lesson, _outputs(sol, v_sc))
             img = passes.render(v_sc, ctx)[..., :3]
             truth = ref
             sel = truth > 0.02 * truth.max()

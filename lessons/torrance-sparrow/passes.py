@@ -18,11 +18,15 @@ from .calls import table_keys
 HERE = Path(__file__).resolve().parent
 
 
-def read_table(ctx, key, what):
-    """The student's table under ``key``: a square 2-D array of at least 2×2."""
+def read_table(ctx, key, what, size=2):
+    """The student's table under ``key``: a square 2-D array of at least 2×2 (at least
+    ``size`` × ``size`` where a scene asks for that many)."""
     t = ctx.numeric(ctx.output(key, what), what, ndim=2)
     if min(t.shape) < 2 or t.shape[0] != t.shape[1]:
         raise StudentError(f"{what} must be square and at least 2×2; yours is {t.shape}.")
+    if t.shape[0] < size:
+        raise StudentError(f"{what} returned {t.shape[0]} × {t.shape[1]} entries, fewer than the "
+                           f"scene's {size} × {size} ([table] size).")
     return t
 
 
@@ -86,26 +90,28 @@ def _texmatrix(shape) -> tuple:
 def build(scene, ctx):
     """The passes of one scene, ready to run: (passes, target, resources to release)."""
     s = rnd.setup(scene)
-    k1, k2, (m, eta, _) = table_keys(scene)
-    t1 = read_table(ctx, k1, "t1_table")
-    t2 = read_table(ctx, k2, "t2_table")
+    k1, k2, (m, eta, size) = table_keys(scene)
+    t1 = read_table(ctx, k1, f"t1_table({m:g}, {eta:g}, {size})", size)
+    t2 = read_table(ctx, k2, f"t2_table({m:g}, {size})", size)
     mat = dict(scene.material, light_color=s.lights[0].color)
     precision = scene.table.get("precision", "float32")
     path = scene.render.get("path", "pixel")
     ct = constant_cos_theta(s) if scene.table.get("collapse", True) else None
     if ct is not None:                     # model only what the scene needs: T1 becomes 1D
         t1 = collapse_t1(t1, ct)
-    # scale factors: the fixed paths restore them by blending; a shader reads u_t1/u_t2_scale
+    # scale factors: the fixed paths restore them by blending; per pixel they are folded into
+    # k_s, so the student's own shade() (spec = k_s T1 T2) restores them
     t1s, s1 = _scale(t1, scene.table.get("scale", False))
     t2s, s2 = _scale(t2, scene.table.get("scale", False))
     tex1, tex2 = table_texture(t1s, precision), table_texture(t2s, precision)
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
-    base = {**s.uniforms(), **_material_uniforms(mat, m, eta, t1.shape, t2.shape),
-            "u_t1_scale": s1, "u_t2_scale": s2}
+    base = {**s.uniforms(), **_material_uniforms(mat, m, eta, t1.shape, t2.shape)}
     try:
         if path == "pixel":
+            scaled = {**base, "u_specular": tuple(np.asarray(base["u_specular"], dtype=float)
+                                                  * s1 * s2)}
             passes = [Pass(_pixel_pipeline(ctx, "pixel_main.frag"), target,
-                           rnd.gpu_geometry(s.mesh), uniforms=base,
+                           rnd.gpu_geometry(s.mesh), uniforms=scaled,
                            textures={"u_t1": tex1, "u_t2": tex2})]
         else:
             passes = _fixed_passes(scene, ctx, s, base, tex1, tex2, t1.shape, t2.shape, s1 * s2,

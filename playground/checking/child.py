@@ -66,6 +66,19 @@ def _guard_imports(allowed: set, own: set, submission: Path) -> None:
     builtins.__import__ = guarded
 
 
+def _name_warnings(submission: Path) -> None:
+    """Python's warnings name the student's own file (phong.py:6), not the copy the checker
+    made of it in a temporary folder, as errors do."""
+    import warnings
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if Path(filename).parent == submission:
+            filename = Path(filename).name
+        shown(message, category, filename, lineno, file, line)
+    warnings.showwarning = show
+
+
 def student_error(exc: BaseException, submission: Path, what: str) -> str:
     """One paragraph naming the student's file and line, without the checker's own frames."""
     mine = [f for f in traceback.extract_tb(exc.__traceback__)
@@ -106,6 +119,7 @@ def main(job_path: str) -> None:
     sys.path.insert(0, str(submission))
     _guard_imports(set(job.get("imports", ["numpy"])), {Path(f).stem for f in job["files"]},
                    submission)
+    _name_warnings(submission)
     budget = float(job.get("call_time_limit", 5.0))
     stuck: dict = {}                 # (module, function) -> the call that ran out of time
     student = types.SimpleNamespace()

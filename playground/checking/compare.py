@@ -1,9 +1,13 @@
-"""Image comparison with idiff-style thresholds, figures, and a diagnosis in words.
+"""Image comparison with idiff-style thresholds, energy checks, figures, and a diagnosis in words.
 
 Errors are absolute differences of linear radiance, the maximum over R, G, B. A pixel's error after
 the neighbourhood tolerance is its distance from the range of the reference values within ``k``
 pixels, so edges and gradients that another rasteriser samples up to a pixel away do not fail a
 correct image.
+
+The neighbourhood forgives a dimmed narrow feature (a highlight peak 10 % too low still lies
+between its neighbours' values), so two energy figures decide too (:func:`energy`): the light in
+the image's brightest pixels and in the whole image, each relative to the reference's.
 """
 from __future__ import annotations
 
@@ -52,6 +56,100 @@ def local_max(x: np.ndarray, k: int) -> np.ndarray:
     return _window(x, k, np.maximum)
 
 
+CHANNEL_NAMES = ("red", "green", "blue")
+
+
+def _relative_all(yours: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Per-channel relative difference of two (3,) sums. A channel that holds almost no light in
+    the reference (under 5 % of the brightest channel's) is measured against 5 % of the brightest
+    channel's light, so it cannot blow up."""
+    return (yours - ref) / np.maximum(ref, max(0.05 * float(ref.max()), 1e-12))
+
+
+def _relative(yours: np.ndarray, ref: np.ndarray) -> tuple[float, str | None, int]:
+    """(The per-channel relative difference of largest magnitude, the name of its channel if that
+    channel alone is off — the others off by less than half as much — else None, its index)."""
+    rel = _relative_all(yours, ref)
+    c = int(np.argmax(np.abs(rel)))
+    others = np.abs(np.delete(rel, c))
+    alone = bool(abs(rel[c]) > 0 and (others < 0.5 * abs(rel[c])).all())
+    return float(rel[c]), (CHANNEL_NAMES[c] if alone else None), c
+
+
+def energy(actual: np.ndarray, reference: np.ndarray, share: float = 5.0) -> dict:
+    """The energy figures of an image against its reference (empty for a black reference).
+
+    * ``energy_object``: the summed radiance of the whole image. The object is where the
+      reference is not black; background pixels count too, so light where the reference has
+      none counts against the image.
+    * ``energy_highlight``: the summed radiance of each image's own ``N`` brightest pixels
+      (ranked by R + G + B), ``N`` = ``share`` % of the reference's object pixels. Each image's
+      own brightest, not a fixed set of the reference's pixels: a highlight that another
+      rasteriser samples half a pixel away keeps its energy, while a fixed region of pixels loses
+      up to 1.3 % of it (measured; the README, "How checks decide").
+
+    Each is (Σ yours − Σ reference) / Σ reference, per channel, then the channel of largest
+    magnitude: signed, negative where yours holds less light. NaN/Inf pixels count as black.
+    """
+    a = np.asarray(actual, dtype=np.float64)[..., :3].reshape(-1, 3)
+    a = np.where(np.isfinite(a).all(axis=1, keepdims=True), a, 0.0)
+    r = np.asarray(reference, dtype=np.float64)[..., :3].reshape(-1, 3)
+    covered = r.max(axis=1) > 0
+    if not covered.any():
+        return {}
+    n = max(1, int(np.ceil(share / 100 * covered.sum())))
+    top_a = np.argpartition(a.sum(axis=1), a.shape[0] - n)[-n:]
+    top_r = np.argpartition(r.sum(axis=1), r.shape[0] - n)[-n:]
+    hl_a, hl_r, all_a, all_r = a[top_a].sum(axis=0), r[top_r].sum(axis=0), a.sum(axis=0), \
+        r.sum(axis=0)
+    e_hl, c_hl, i_hl = _relative(hl_a, hl_r)
+    e_obj, c_obj, _ = _relative(all_a, all_r)
+    # the rest of the image, beside its brightest pixels, in the highlight's channel: whether the
+    # highlight is off by more than the rest (energy_failures)
+    e_rest = float(_relative_all(all_a - hl_a, all_r - hl_r)[i_hl])
+    return {"energy_highlight": e_hl, "energy_highlight_channel": c_hl,
+            "energy_object": e_obj, "energy_object_channel": c_obj, "energy_rest": e_rest,
+            "highlight_pixels": n, "highlight_percent": float(share)}
+
+
+def _pct(x: float) -> str:
+    """A fraction as a percentage for a message: 0.081 -> '8.1 %', 0.0006 -> '0.06 %'."""
+    x = abs(x) * 100
+    return f"{x:.2g} %" if x < 1 else f"{x:.1f} %"
+
+
+def energy_failures(e: dict, tol: dict) -> list[str]:
+    """What the energy checks say, in numbers: one message per figure over its tolerance
+    (``energy_highlight``, ``energy_object``, relative), none when both are within it.
+
+    The highlight's message says "yours is darker (brighter) at the highlight" only where that
+    explains the failure: the whole image is within its tolerance, or the highlight is off by at
+    least twice as much, relatively, as the rest of the image (``energy_rest``). Otherwise the
+    whole image is off and the highlight merely with it, and the numbers stand alone.
+    """
+    if not e:
+        return []
+    msgs = []
+    th, to = float(tol["energy_highlight"]), float(tol["energy_object"])
+    eh, eo = e["energy_highlight"], e["energy_object"]
+
+    def light(x, channel):
+        where = f", most of it in the {channel} channel" if channel else ""
+        return f"{_pct(x)} {'less' if x < 0 else 'more'} light than the reference's{where}"
+
+    if abs(eh) > th:
+        explains = abs(eo) <= to or abs(eh) >= 2 * abs(e.get("energy_rest", eo))
+        lead = f"yours is {'darker' if eh < 0 else 'brighter'} at the highlight: " if explains \
+            else ""
+        msgs.append(f"{lead}the brightest {e['highlight_percent']:g} % of the object "
+                    f"({e['highlight_pixels']} pixels) hold "
+                    f"{light(eh, e['energy_highlight_channel'])} (tolerance {_pct(th)}).")
+    if abs(eo) > to:
+        msgs.append(f"the image holds {light(eo, e['energy_object_channel'])} "
+                    f"(tolerance {_pct(to)}).")
+    return msgs
+
+
 def display(img: np.ndarray) -> np.ndarray:
     """What the student sees: sRGB-encoded, clamped, as float32 in [0, 1]."""
     from ..engine.images import encode_srgb
@@ -79,36 +177,49 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
             f"your image is {a.shape[1]}×{a.shape[0]} but the reference is "
             f"{r.shape[1]}×{r.shape[0]}: render at the scene's [output] size"])
     bad = ~np.isfinite(a).all(axis=2)
+    good = ~bad
     a_f = np.where(bad[..., None], 0.0, a)
     direct = np.abs(a_f - r).max(axis=2)
     k = int(tol.get("neighbourhood", 1))
+    relative = bool(tol.get("relative", False))
     err = neighbourhood_error(a_f, r, k)
-    if tol.get("relative", False):
+    if relative:
         # HDR images (a sun of 500 beside a sky of 1): errors relative to the brightest reference
         # value nearby, absolute where the reference is below 1
         err = err / np.maximum(local_max(r.max(axis=2), k), 1.0)
+    # The deciding error and its pixel, over the finite pixels (NaN/Inf ones are counted apart):
+    # the printed max, its pixel and the hint's "largest difference" are this one number.
+    iy, ix = np.unravel_index(int(np.argmax(np.where(good, err, -np.inf))), err.shape)
+    worst = float(err[iy, ix]) if good.any() else float("inf")
     err[bad] = np.inf
-    iy, ix = np.unravel_index(int(np.argmax(np.where(bad, np.inf, direct))), direct.shape)
     over_fail = float((err > tol["fail"]).mean() * 100)
     over_warn = float((err > tol["warn"]).mean() * 100)
-    worst = float(err.max())
+    energy_figs = energy(a_f, r, float(tol.get("energy_highlight_percent", 5.0)))
+    energy_msgs = energy_failures(energy_figs, tol)
     figures = {
-        "mean": float(direct[~bad].mean()) if (~bad).any() else float("inf"),
-        "rms": float(np.sqrt((direct[~bad] ** 2).mean())) if (~bad).any() else float("inf"),
-        "max": float(direct[iy, ix]) if not bad.all() else float("inf"),
+        "mean": float(direct[good].mean()) if good.any() else float("inf"),
+        "rms": float(np.sqrt((direct[good] ** 2).mean())) if good.any() else float("inf"),
+        "max": worst,                          # decides: the error after the neighbourhood
         "max_at": [int(ix), int(iy)],
-        "max_after_neighbourhood": worst,
+        "max_after_neighbourhood": worst,      # the same number, under its older name
+        "max_plain": float(direct[good].max()) if good.any() else float("inf"),
+        "neighbourhood": k,
+        "relative": relative,
         "percent_over_fail": over_fail,
         "percent_over_warn": over_warn,
         "nonfinite_pixels": int(bad.sum()),
+        **energy_figs,
     }
-    if bad.any() or over_fail > tol["fail_percent"] or worst > tol["hard_fail"]:
+    if bad.any() or over_fail > tol["fail_percent"] or worst > tol["hard_fail"] or energy_msgs:
         status = "fail"
     elif over_warn > tol["warn_percent"]:
         status = "warn"
     else:
         status = "pass"
-    hints = diagnose(a, r, err, tol, aux() if callable(aux) else aux) if status == "fail" else []
+    hints = []
+    if status == "fail":
+        hints = energy_msgs + diagnose(a, r, err, tol, aux() if callable(aux) else aux,
+                                       at=(int(ix), int(iy)), energy_figs=energy_figs)
     res = ImageResult(status, figures, hints, err)
     if with_flip:
         attach_flip(res, a_f, r)
@@ -127,8 +238,10 @@ def attach_flip(res: ImageResult, actual, reference) -> ImageResult:
     return res
 
 
-def diagnose(a, r, err, tol, aux=None) -> list[str]:
-    """Name the likely kind of mistake from the shape of the error."""
+def diagnose(a, r, err, tol, aux=None, at=None, energy_figs=None) -> list[str]:
+    """Name the likely kind of mistake from the shape of the error. ``at`` is the pixel of the
+    largest (deciding) error, ``energy_figs`` what :func:`energy` measured (both computed here
+    when not given)."""
     hints = []
     bad = ~np.isfinite(a).all(axis=2)
     if bad.any():
@@ -171,13 +284,28 @@ def diagnose(a, r, err, tol, aux=None) -> list[str]:
         regions["at the highlight (the brightest 5% of the object)"] = covered & (
             lum >= np.percentile(lum[covered], 95))
     n_fail = failing.sum()
+    if energy_figs is None:
+        energy_figs = energy(a, r, float(tol.get("energy_highlight_percent", 5.0)))
     for label, mask in regions.items():
         area = mask.mean()
         share = (failing & mask).sum() / n_fail
         if mask.any() and share > 0.6 and area < 0.35 and share > 2 * area:
             sign = float((a - r)[failing & mask].sum(axis=1).mean())
+            word = "brighter" if sign > 0 else "darker"
+            if label.startswith("at the highlight") and energy_figs:
+                # "darker at the highlight" only where the highlight's light says so too
+                eh = energy_figs["energy_highlight"]
+                if abs(eh) <= tol.get("energy_highlight", 0.0):
+                    hints.append(f"{share:.0%} of the failing pixels are {label}, yet your "
+                                 f"brightest pixels hold as much light as the reference's "
+                                 f"({eh:+.2%}): the highlight has the wrong shape or place.")
+                    continue
+                if eh * sign < 0:
+                    hints.append(f"{share:.0%} of the failing pixels are {label}, where yours "
+                                 "differs from the reference.")
+                    continue
             hints.append(f"{share:.0%} of the failing pixels are {label}, where yours is "
-                         f"{'brighter' if sign > 0 else 'darker'} than the reference.")
+                         f"{word} than the reference.")
     if aux is not None:
         cov_a = a.max(axis=2) > 0
         extra = (cov_a & ~aux[..., 2].astype(bool)).sum()
@@ -185,7 +313,10 @@ def diagnose(a, r, err, tol, aux=None) -> list[str]:
             hints.append(f"{int(extra)} pixels are lit outside the object: the geometry or camera "
                          "differs from the scene's.")
     if not hints:
-        y, x = np.unravel_index(int(np.argmax(np.where(np.isfinite(err), err, 0))), err.shape)
+        if at is None:
+            at = np.unravel_index(int(np.argmax(np.where(np.isfinite(err), err, -np.inf))),
+                                  err.shape)[::-1]
+        x, y = at
         hints.append(f"the largest difference is at x={x}, y={y}: yours {np.round(a[y, x], 3)}, "
                      f"reference {np.round(r[y, x], 3)}.")
     return hints

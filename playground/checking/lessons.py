@@ -12,8 +12,13 @@ from pathlib import Path
 from ..engine import scene as scene_mod
 
 REPO = Path(__file__).resolve().parents[2]
+# The image check's thresholds (the README, "How checks decide"). The energy tolerances are
+# relative; a lesson sets its own from shifted re-renders of its solution (`playground
+# tolerances LESSON`), these defaults only serve a lesson that has not measured yet.
 DEFAULT_TOLERANCE = {"fail": 0.02, "fail_percent": 0.5, "hard_fail": 0.25, "warn": 0.01,
-                     "warn_percent": 0.5, "neighbourhood": 1}
+                     "warn_percent": 0.5, "neighbourhood": 1,
+                     "energy_highlight": 0.05, "energy_object": 0.05,
+                     "energy_highlight_percent": 5.0}
 
 
 # A lesson's Python files and their fixed roles (the README's "Lesson format" gives the contracts):
@@ -91,6 +96,16 @@ class Lesson:
             raise LessonError(f"{self.path / (HOOKS[name] + '.py')}: lesson {self.id} has no "
                               f"{name}(); see the README, section \"Lesson format\".")
         return fn
+
+    def require_solution(self, command: str) -> Path:
+        """The solution folder, or LessonError in one line where there is none (a student
+        pack): ``command`` is what the user ran, named in the message."""
+        if not self.solution_dir.is_dir():
+            raise LessonError(f"`playground {command}` needs the instructor's copy of the "
+                              f"playground: {self.solution_dir} does not exist (a student pack "
+                              f"holds no solutions). Check your work with `playground check "
+                              f"{self.id} YOUR_FOLDER`.")
+        return self.solution_dir
 
     def solution_hash(self) -> str:
         h = hashlib.sha256()

@@ -5,6 +5,7 @@ fix, and :func:`render_submission` for a picture from a submission's files (refe
 """
 from __future__ import annotations
 
+import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -56,8 +57,32 @@ def messages(fn, *args, shader: str | None = None) -> list[str]:
 
 
 def numeric_check(name: str, msgs: list[str], points, kind: str = "numeric") -> Check:
-    """Pass when there is nothing to say; repeated messages are shown once, in order."""
-    return Check(name, kind, "fail" if msgs else "pass", float(points), list(dict.fromkeys(msgs)))
+    """Pass when there is nothing to say; repeated messages are shown once, in order, and
+    messages that say the same of several calls (``"t1_table(0.1, 1024): <the same>"``) once,
+    naming the other calls."""
+    return Check(name, kind, "fail" if msgs else "pass", float(points), group_messages(msgs))
+
+
+_CALL = re.compile(r"^(\w+\([^()]*\)): (.+)$", re.S)
+
+
+def group_messages(msgs: list[str]) -> list[str]:
+    out: dict[str, list[str]] = {}                  # message (or its part after the call) -> calls
+    for m in dict.fromkeys(msgs):
+        match = _CALL.match(m)
+        call, rest = match.groups() if match else (None, m)
+        out.setdefault(rest, []).append(call)
+    grouped = []
+    for rest, calls in out.items():
+        named = [c for c in calls if c]
+        if not named:
+            grouped.append(rest)
+            continue
+        more = named[1:]
+        tail = (f" (the same for {', '.join(more[:3])}" + (f" and {len(more) - 3} more"
+                if len(more) > 3 else "") + ")") if more else ""
+        grouped.append(f"{named[0]}: {rest}{tail}")
+    return grouped
 
 
 class Context:

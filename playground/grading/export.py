@@ -9,7 +9,48 @@ from ..checking import lessons
 REPO = lessons.REPO
 # Everything a student needs to install the playground and check their work; tests/ is left out
 # because its correct submissions are solutions too.
-PARTS = ["pyproject.toml", "README.md", "playground", "glsl_fixed", "assets", "tools/setup.sh"]
+PARTS = ["pyproject.toml", "playground", "glsl_fixed", "assets", "tools/setup.sh"]
+SETUP = "bash tools/setup.sh"
+# The pack's own README: for students, not the developers' (whose first command, check-all,
+# needs the solutions).
+README = """# {title}: the student pack
+
+Set up once (a fresh Debian/Ubuntu machine works; no GPU needed):
+
+    {setup}
+
+Then, for each lesson in the order below: copy its starter files, edit them, check them.
+
+    cp -r lessons/phong-table/starter my-phong-table
+    .venv/bin/playground check phong-table my-phong-table
+
+| order | lesson | what you build |
+|---|---|---|
+{rows}
+
+Each lesson's text is `lessons/<lesson>/README.md`: the theory, the task, hints and figures.
+
+## What the verdict means
+
+`playground check` prints one line per check — first the numeric checks on what your Python
+built (tables, coordinates, maps) and on your shader (probed with test inputs), then one per
+image, compared with the reference — with PASS, WARN (passes, but close) or FAIL, the points,
+the figures (mean, RMS and max error, the share of pixels over the threshold, the energy of the
+highlight and of the whole image) and, where it can tell, what is wrong in words. It writes
+`out/check/<lesson>/<scene>.png`: yours | reference | error map | FLIP. `--term` shows the
+pictures in the terminal, `--json` the verdict as JSON. Exit code 0: everything passes; 1: a
+check fails; 2: the command could not run (a wrong lesson name, a missing folder).
+
+Your Python runs in a sandbox where `bwrap` is installed, with a time budget per call; it may
+import the standard library and numpy (and your own files). The grader runs the very same check.
+
+## Commands that need the instructor's copy
+
+This pack has no solutions, so `playground check-all`, `refs`, `figures`, `mutants`,
+`tolerances` and the lesson benchmarks (`bench LESSON`) say so in one line and stop.
+`check`, `render SCENE --submission DIR`, `list` and `doctor` work here.
+"""
+
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
 
 
@@ -35,6 +76,11 @@ def export_student(dest: Path, lesson_ids=None) -> Path:
             continue
         shutil.copytree(lesson.path, dest / "lessons" / lesson.path.name,
                         ignore=shutil.ignore_patterns("solution", "__pycache__", "*.pyc"))
+    chosen = [l for l in lessons.all_lessons() if not lesson_ids or l.id in lesson_ids]
+    rows = "\n".join(f"| {l.order} | `{l.id}`: {l.title} | {l.meta.get('summary', '')} |"
+                     for l in chosen)
+    (dest / "README.md").write_text(README.format(title="Heidrich & Seidel 1999, as a playground",
+                                                  setup=SETUP, rows=rows), encoding="utf-8")
     leaked = [p for p in dest.rglob("solution") if p.is_dir()]
     if leaked:
         raise ExportError(f"solution folders leaked into the pack: {leaked}")

@@ -1,4 +1,4 @@
-# maps.py: a correct variant: texel directions from playground.envmap's inverse functions
+# maps.py: a student calls the playground's own envmap functions (the lesson allows numpy and the standard library only)
 """Sub-sample grids as the lesson asks, directions from sphere_map_dir, cube_map_dir and the
 paraboloid formula (continued past the rim by hand, since paraboloid_dir stops there)."""
 import numpy as np
