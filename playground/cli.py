@@ -140,6 +140,39 @@ def cmd_tolerances(a) -> int:
     return 0 if ok else 1
 
 
+def cmd_validate(a) -> int:
+    """Check scene files against the schema without rendering; --schema prints the schema."""
+    from .engine import schema
+    if a.schema:
+        print(schema_markdown())
+        return 0
+    if not a.scenes:
+        raise UsageError("name scene files to validate, or --schema to print the format")
+    bad = 0
+    for path in a.scenes:
+        try:
+            sc = lessons.load_scene(path)
+        except (schema.SchemaError, lessons.scene_mod.SceneError) as exc:
+            from .grading.ids import terminal
+            print(f"error: {terminal(exc, keep_lines=True)}", file=sys.stderr)
+            bad += 1
+            continue
+        print(f"ok: {path} (lesson {sc.technique}, {sc.width}×{sc.height})")
+    return 2 if bad else 0
+
+
+def schema_markdown() -> str:
+    """The scene format's keys as Markdown: the core tables, then each lesson's own."""
+    from .engine import schema
+    parts = ["The tables every scene may have:", "", schema.describe()]
+    for lesson in lessons.all_lessons():
+        own = lesson.scene_tables()
+        if own:
+            parts += ["", f"What `technique = \"{lesson.id}\"` adds (`lessons/{lesson.id}/passes.py`, "
+                      "`SCENE_TABLES`):", "", schema.describe(own, core=False)]
+    return "\n".join(parts)
+
+
 def cmd_list(a) -> int:
     for l in lessons.all_lessons():
         print(f"{l.order:3}  {l.id:20} {l.title}  ({len(l.scenes)} scenes; edit: "
@@ -148,17 +181,18 @@ def cmd_list(a) -> int:
 
 
 def cmd_render(a) -> int:
-    from .engine import images, scene
+    from .engine import images
     from .checking.submission import render_submission
-    sc = scene.load(a.scene)
+    sc = lessons.load_scene(a.scene)
     lesson = lessons.get(sc.technique)
     if a.env:
         if "map" not in sc.extra:
             raise UsageError(f"--env: {a.scene} has no [map] table, so it looks up no "
                              "environment (scenes of the envmaps lesson do)")
         from .engine.images import load_latlong
-        load_latlong(a.env)          # a clear error here, before any student code runs
+        load_latlong(a.env, a.env_convention)   # a clear error here, before any student code
         sc.extra["map"]["environment"] = str(Path(a.env).resolve())
+        sc.extra["map"]["environment_convention"] = a.env_convention
     if a.size:
         sc.width, sc.height = a.size
     img = render_submission(lesson, Path(a.submission) if a.submission else
@@ -172,10 +206,10 @@ def cmd_render(a) -> int:
 
 
 def cmd_figures(a) -> int:
-    from .engine import images, scene
+    from .engine import images
     from .checking.submission import render_submission
     for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
-        scenes = [scene.load(lesson.path / "figures" / f"{n}.toml")
+        scenes = [lessons.load_scene(lesson.path / "figures" / f"{n}.toml")
                   for n in lesson.meta.get("figures", [])]
         solution = lesson.require_solution("figures")
         for name, img in render_submission(lesson, solution, scenes).items():
@@ -300,6 +334,10 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--write", action="store_true", help="write the tolerances the rule gives "
                    "into the lesson's lesson.toml ([tolerance] table)")
     s.set_defaults(fn=cmd_tolerances)
+    s = sub.add_parser("validate", help="check scene files against the schema, without rendering")
+    s.add_argument("scenes", nargs="*")
+    s.add_argument("--schema", action="store_true", help="print the scene format (Markdown)")
+    s.set_defaults(fn=cmd_validate)
     s = sub.add_parser("list", help="list the lessons")
     s.set_defaults(fn=cmd_list)
     s = sub.add_parser("render", help="render any scene file to EXR, HDR or PNG")
@@ -310,6 +348,10 @@ def parser() -> argparse.ArgumentParser:
                    help="image size in pixels instead of the scene's [output], e.g. 1920x1080")
     s.add_argument("--env", help="a lat-long (2:1) HDR, EXR or PNG environment for scenes with a "
                    "[map] table, instead of the procedural default")
+    s.add_argument("--env-convention", default="playground",
+                   choices=["playground", "mitsuba", "threejs"],
+                   help="the renderer the --env image was made for: its centre direction and "
+                        "row layout (default: this project's, -z at the centre)")
     s.add_argument("--term", action="store_true")
     s.set_defaults(fn=cmd_render)
     s = sub.add_parser("figures", help="re-render the lesson text's figures")

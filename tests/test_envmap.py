@@ -526,3 +526,47 @@ def test_sample_latlong_of_baked_default_environment():
     np.testing.assert_allclose(V.sample_latlong(bake, q[keep]), V.default_environment(q[keep]),
                                rtol=0.02)
     assert V.sample_latlong(bake, V.SUN_DIRECTION).min() > 100
+
+
+# ---- lat-long images from other renderers ---------------------------------------------------------
+def _f(d):
+    """A smooth environment with a direction in every channel."""
+    return np.stack([d[..., 0] + 2, d[..., 1] + 2, d[..., 2] + 2], -1)
+
+
+def _mitsuba_image(h, w):
+    """Mitsuba 3's lat-long layout, from its envmap.cpp (uv_to_direction): texel (row j, column i)
+    holds the direction at u = (i + ½)/W, v = j/(H − 1); θ = vπ, φ = 2πu,
+    d = (sin φ sin θ, cos θ, −cos φ sin θ)."""
+    u = (np.arange(w) + 0.5) / w
+    v = np.arange(h) / (h - 1)
+    phi, theta = 2 * np.pi * u[None, :], np.pi * v[:, None]
+    d = np.stack(np.broadcast_arrays(np.sin(phi) * np.sin(theta), np.cos(theta),
+                                     -np.cos(phi) * np.sin(theta)), -1)
+    return _f(d)
+
+
+def _threejs_image(h, w):
+    """three.js's layout, from equirectUv(dir) = (atan(z, x)/2π + ½, asin(y)/π + ½) on a flipY
+    texture: top-row-first row j is v = 1 − (j + ½)/H, column i is u = (i + ½)/W."""
+    u = (np.arange(w) + 0.5) / w
+    v = 1 - (np.arange(h) + 0.5) / h
+    phi, lat = (u[None, :] - 0.5) * 2 * np.pi, (v[:, None] - 0.5) * np.pi
+    d = np.stack(np.broadcast_arrays(np.cos(phi) * np.cos(lat), np.sin(lat),
+                                     np.sin(phi) * np.cos(lat)), -1)
+    return _f(d)
+
+
+@pytest.mark.parametrize("convention,make", [("mitsuba", _mitsuba_image),
+                                             ("threejs", _threejs_image)])
+def test_latlong_conventions_of_other_renderers(convention, make):
+    """An image laid out as that renderer's own code reads it, converted, looks up the same
+    radiance in every direction here; read as ours (no conversion), it would not."""
+    img = make(64, 128)
+    dirs = E.directions(np.random.default_rng(7).normal(size=(2000, 3)))
+    ours = V.sample_latlong(V.to_playground(img, convention), dirs)
+    assert np.abs(ours - _f(dirs)).max() < 0.01
+    assert np.abs(V.sample_latlong(img, dirs) - _f(dirs)).max() > 0.5     # the conventions differ
+    assert np.array_equal(V.to_playground(img, "playground"), img)
+    with pytest.raises(ValueError, match="known: playground, mitsuba, threejs"):
+        V.to_playground(img, "blender")

@@ -102,7 +102,8 @@ def env_function(spec):
         return environment.default_environment
     if spec["environment"] == "probe":
         return probe_environment
-    return environment.latlong_env(images.load_latlong(spec["environment"]))
+    return environment.latlong_env(images.load_latlong(
+        spec["environment"], spec.get("environment_convention", "playground")))
 
 
 def builder_args(scene) -> tuple:

@@ -4,11 +4,13 @@ modern per-pixel path (the student's ts.frag), and the GPU probe of the student'
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated, Literal
 
 import numpy as np
 
 from playground.optics import brdf
 from playground.engine import render as rnd
+from playground.engine import schema
 from playground.checking.submission import StudentError
 from playground.engine.passes import (ADD, DOUBLE, MULTIPLY, Pass, Pipeline, Sampler, Source,
                                       Target, Texture, run)
@@ -179,3 +181,24 @@ def probe_shade(ctx, n, l, v, t1, t2, material, m, eta) -> np.ndarray:
     finally:
         for t in [target, tex1, tex2] + [x for x, _ in texs.values()]:
             t.release()
+
+
+# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
+class Material(schema.Table, kw_only=True):
+    roughness: Annotated[float, schema.Meta(gt=0, le=1, description="Beckmann m")]
+    eta: Annotated[float, schema.Meta(gt=0, description="refractive index for F")] = 1.5
+    ambient: schema.Colour = (0.0, 0.0, 0.0)
+    diffuse: schema.Colour
+    specular: schema.Colour = (1.0, 1.0, 1.0)
+
+
+class Render(schema.Render, kw_only=True):
+    path: Literal["pixel", "multitexture", "two_pass", "two_pass_diffuse"] = "pixel"
+
+
+class Tables(schema.TableSpec, kw_only=True):
+    scale: Annotated[bool, schema.Meta(description="8-bit tables scaled to their maximum")] = False
+    collapse: Annotated[bool, schema.Meta(description="T1 as one row where cos θ is constant")] = True
+
+
+SCENE_TABLES = {"material": Material, "render": Render, "table": Tables}

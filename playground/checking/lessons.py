@@ -65,7 +65,13 @@ class Lesson:
         return self.path / "solution"
 
     def scene(self, name: str) -> scene_mod.Scene:
-        return scene_mod.load(self.path / "scenes" / f"{name}.toml")
+        return scene_mod.load(self.path / "scenes" / f"{name}.toml", self.scene_tables())
+
+    def scene_tables(self) -> dict:
+        """The scene tables and keys this lesson adds to the schema (``SCENE_TABLES`` in its
+        passes.py; see :mod:`playground.engine.schema`)."""
+        mod = self.module("passes")
+        return dict(getattr(mod, "SCENE_TABLES", {})) if mod else {}
 
     def tolerance_for(self, scene_name: str) -> dict:
         tol = dict(DEFAULT_TOLERANCE)
@@ -137,6 +143,20 @@ def load(path: Path) -> Lesson:
                   memory_limit_mb=int(meta.get("memory_limit_mb", 4096)),
                   call_time_limit=float(meta.get("call_time_limit", 5.0)),
                   imports=tuple(meta.get("imports", ["numpy"])), meta=meta)
+
+
+def load_scene(path) -> "scene_mod.Scene":
+    """Any scene file (a lecturer's own, a figure's), validated against the schema of the lesson
+    it names: unknown tables and keys, wrong types and values are errors (SceneError)."""
+    name = scene_mod.technique(path)
+    if not isinstance(name, str):
+        raise scene_mod.SceneError(f"{path}: needs 'technique = \"<lesson id>\"' naming the "
+                                   "lesson whose code shades it (see `playground list`)")
+    try:
+        lesson = get(name)
+    except LessonError as exc:
+        raise scene_mod.SceneError(f"{path}: technique = {name!r}: {exc}") from None
+    return scene_mod.load(path, lesson.scene_tables())
 
 
 def all_lessons() -> list[Lesson]:

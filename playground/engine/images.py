@@ -41,13 +41,15 @@ def read(path, raw: bool = False) -> np.ndarray:
     return px.reshape(spec.height, spec.width, spec.nchannels)
 
 
-def load_latlong(path) -> np.ndarray:
+def load_latlong(path, convention: str = "playground") -> np.ndarray:
     """A lat-long environment file (EXR, HDR, PNG …) as float32 (H, W, 3) linear radiance: read
     here (ImageError if it cannot be), validated by
     :func:`playground.optics.environment.latlong_image` (EnvironmentMapError if it is no usable
-    environment: wrong aspect or channels, NaN/Inf, clearly negative radiance)."""
-    from ..optics.environment import latlong_image
-    return latlong_image(read(path), path)
+    environment: wrong aspect or channels, NaN/Inf, clearly negative radiance), and turned from
+    the ``convention`` of the renderer it was made for into this project's
+    (:data:`playground.optics.environment.LATLONG_CONVENTIONS`)."""
+    from ..optics.environment import latlong_image, to_playground
+    return to_playground(latlong_image(read(path), path), convention)
 
 
 def encode_srgb(linear) -> np.ndarray:

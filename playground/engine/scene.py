@@ -13,7 +13,7 @@ else:  # pragma: no cover - Python 3.10
 
 
 class SceneError(ValueError):
-    """A scene file that cannot be used; the message names the file and the key."""
+    """A scene file that cannot be used; the message names the file, the line and the key."""
 
 
 @dataclass
@@ -38,8 +38,18 @@ class Scene:
                 "table": self.table, "render": self.render}
 
 
-def from_dict(data: dict, name: str, path: Path | None = None) -> Scene:
+def from_dict(data: dict, name: str, path: Path | None = None, tables: dict | None = None,
+              text: str | None = None) -> Scene:
+    """A Scene from parsed TOML. ``tables``: the lesson's own tables (see
+    :mod:`playground.engine.schema`); given, the whole file is validated against the schema
+    first (None: only what the engine itself needs, for scenes already validated)."""
     where = str(path) if path else name
+    if tables is not None:
+        from . import schema
+        try:
+            schema.validate(data, tables, where, text)
+        except schema.SchemaError as exc:
+            raise SceneError(str(exc)) from None
     try:
         out = data.get("output", {})
         width, height = int(out.get("width", 128)), int(out.get("height", 128))
@@ -68,21 +78,33 @@ _KNOWN = {"name", "technique", "output", "mesh", "camera", "lights", "material",
 _PARSED: dict = {}
 
 
-def _parse(path: Path) -> dict:
-    """TOML of a scene file, parsed once per process and file version: a check asks for each
-    lesson scene several times, and the grader checks many submissions."""
+def _parse(path: Path) -> tuple[dict, str]:
+    """TOML of a scene file and its text, parsed once per process and file version: a check asks
+    for each lesson scene several times, and the grader checks many submissions."""
     key = (path, path.stat().st_mtime_ns)
     if key not in _PARSED:
-        _PARSED[key] = tomllib.loads(path.read_text(encoding="utf-8"))
-    return copy.deepcopy(_PARSED[key])       # callers may change their Scene freely
+        text = path.read_text(encoding="utf-8")
+        _PARSED[key] = (tomllib.loads(text), text)
+    data, text = _PARSED[key]
+    return copy.deepcopy(data), text         # callers may change their Scene freely
 
 
-def load(path) -> Scene:
-    path = Path(path)
+def technique(path) -> str | None:
+    """The lesson a scene file names (``technique = "..."``), or None; SceneError if unreadable."""
+    return load_raw(Path(path))[0].get("technique")
+
+
+def load_raw(path: Path) -> tuple[dict, str]:
     try:
-        data = _parse(path)
+        return _parse(path)
     except FileNotFoundError:
         raise SceneError(f"{path}: no such scene file") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SceneError(f"{path}: not valid TOML ({exc}); see the README's scene format") from None
-    return from_dict(data, path.stem, path)
+
+
+def load(path, tables: dict | None = None) -> Scene:
+    """A scene file; with ``tables`` (the lesson's, see :func:`from_dict`) validated."""
+    path = Path(path)
+    data, text = load_raw(path)
+    return from_dict(data, path.stem, path, tables, text)

@@ -171,3 +171,39 @@ def latlong_env(image):
     def latlong(dirs):
         return sample_latlong(img, dirs)[..., :3]
     return latlong
+
+
+# Lat-long images made for other renderers put other directions at the image centre and other
+# rows at the poles. Each convention here is taken from that renderer's own code, and converts
+# to this project's (−z at the centre, +x to its right, rows at θ = π (j + ½)/H from +y):
+#   mitsuba  Mitsuba 3, src/emitters/envmap.cpp: direction_to_uv(d) = (atan2(d.x, −d.z)/2π,
+#            acos(d.y)/π); columns at (j + ½)/W, rows from pole to pole at v = j/(H − 1):
+#            +z at the centre.
+#   threejs  three.js, equirectUv(dir) = (atan(dir.z, dir.x)/2π + ½, asin(dir.y)/π + ½) on a
+#            flipY texture: columns and rows at (j + ½)/W, (j + ½)/H; +x at the centre.
+LATLONG_CONVENTIONS = ("playground", "mitsuba", "threejs")
+
+
+def to_playground(image, convention: str) -> np.ndarray:
+    """A lat-long image (H, W, C) in ``convention`` (see LATLONG_CONVENTIONS) resampled into
+    this project's: a whole-column turn (exact when W is a multiple of 4), and for Mitsuba its
+    pole-to-pole rows interpolated onto row centres."""
+    img = np.asarray(image)
+    if convention == "playground":
+        return img
+    if convention not in LATLONG_CONVENTIONS:
+        raise ValueError(f"unknown lat-long convention {convention!r}; known: "
+                         f"{', '.join(LATLONG_CONVENTIONS)}")
+    h, w = img.shape[:2]
+    # u here = u there + ½ (Mitsuba) or + ¼ (three.js): column j here is j − shift there
+    shift = w / 2 if convention == "mitsuba" else w / 4
+    x = (np.arange(w) - shift) % w
+    x0 = np.floor(x).astype(np.int64)
+    fx = (x - x0)[None, :, None] if img.ndim == 3 else (x - x0)[None, :]
+    cols = img[:, x0] * (1 - fx) + img[:, (x0 + 1) % w] * fx
+    if convention != "mitsuba":
+        return cols.astype(img.dtype)
+    y = (np.arange(h) + 0.5) / h * (h - 1)          # this row's θ on Mitsuba's row grid
+    y0 = np.minimum(np.floor(y).astype(np.int64), h - 2)
+    fy = (y - y0)[:, None, None] if img.ndim == 3 else (y - y0)[:, None]
+    return (cols[y0] * (1 - fy) + cols[y0 + 1] * fy).astype(img.dtype)
