@@ -286,6 +286,8 @@ def cmd_bench(a) -> int:
         return check_latency(a.runs, a.lesson or "phong-table")
     if a.grade_throughput:
         from .bench import grade_throughput
+        for lesson in lessons.all_lessons():       # its synthetic class is made of solutions
+            lesson.require_solution("bench --grade-throughput")
         return grade_throughput(a.students, a.jobs)
     if not a.lesson:
         raise UsageError("say what to measure: `playground bench --check-latency` or "

@@ -108,7 +108,8 @@ def test_the_pack_has_a_readme_for_students_and_says_what_needs_the_instructor(t
     assert order == [l.id for l in lessons.all_lessons()]
     env = {"PYTHONPATH": str(dest), "PATH": "/usr/bin:/bin"}
     for cmd in (["check-all"], ["figures"], ["refs"], ["bench", "torrance-sparrow"],
-                ["bench", "--check-latency"], ["mutants", "phong-table"], ["tolerances"],
+                ["bench", "--check-latency"], ["bench", "--grade-throughput"],
+                ["mutants", "phong-table"], ["tolerances"],
                 ["render", str(dest / "lessons" / "phong-table" / "scenes" / "torus_phong_n5.toml"),
                  "-o", str(tmp_path / "x.png")]):
         r = subprocess.run([sys.executable, "-m", "playground", *cmd], capture_output=True,

@@ -121,3 +121,18 @@ def test_identical_pngs_are_kept_byte_for_byte(tmp_path):
     images.write(path, changed, keep_identical=True)
     assert path.stat().st_mtime_ns != before or path.read_bytes() != old
     assert np.allclose(images.read(path)[3, 4], [1.0, 0.0, 0.0], atol=1e-3)
+
+
+def test_replace_if_changed_keeps_the_old_bytes_for_the_same_pixels(tmp_path):
+    img = np.random.default_rng(2).uniform(0, 1, (8, 8, 3)).astype(np.float32)
+    final = images.write(tmp_path / "fig.png", img)
+    old = final.read_bytes()
+    new = images.write(tmp_path / "new.png", img)
+    new.write_bytes(new.read_bytes() + b"")           # same pixels, written again
+    assert images.replace_if_changed(new, final) == final
+    assert final.read_bytes() == old and not new.exists()
+    other = images.write(tmp_path / "other.png", 1 - img)
+    want = images.read(other, raw=True)
+    images.replace_if_changed(other, final)
+    assert not other.exists() and final.read_bytes() != old
+    assert np.array_equal(images.read(final, raw=True), want)

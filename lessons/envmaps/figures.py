@@ -47,7 +47,9 @@ def _grid(path: Path, panels, titles, errors=None, cols=None):
         fig.colorbar(im, ax=axes[1].tolist(), shrink=0.8, label="|yours − exact| / (exact + 0.05)")
     for ax in axes.ravel():
         ax.axis("off")
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    new = path.with_name(f".{path.stem}.new.png")
+    fig.savefig(new, dpi=110, bbox_inches="tight")
+    images.replace_if_changed(new, path)
     plt.close(fig)
     return path
 

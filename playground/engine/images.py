@@ -124,6 +124,23 @@ def write(path, image, half: bool = True, encoded: bool = False,
     return path
 
 
+def replace_if_changed(new, path) -> Path:
+    """Move the freshly written image ``new`` to ``path`` unless ``path`` already holds the same
+    pixels (then ``new`` is removed and ``path`` keeps its bytes): figures made by other tools
+    (matplotlib) change no tracked file that did not change."""
+    new, path = Path(new), Path(path)
+    if path.is_file():
+        try:
+            same = np.array_equal(read(path, raw=True), read(new, raw=True))
+        except ImageError:
+            same = False
+        if same:
+            new.unlink()
+            return path
+    new.replace(path)
+    return path
+
+
 TERMINAL_MAX = 255                # OpenImageIO's terminal output refuses larger images
 
 
