@@ -131,3 +131,76 @@ def test_hard_cases_no_nan():
                 if name != "l = -v":
                     assert val == 0.0, name           # at or below the horizon: exactly 0
     assert brdf.torrance_sparrow(n, -v, v, 0.3, 1.5) == 0.0
+
+
+# ---- hard cases: every function finite, and continuous where it is defined ----------------------
+HARD_COSINES = np.array([-1 - 1e-12, -1.0, -0.5, -1e-300, 0.0, 5e-324, 1e-300, 1e-160, 1e-100,
+                         1e-80, 1e-40, 1e-10, 1e-4, 0.3, 0.5, 0.9, 1 - 1e-16, 1.0, 1 + 1e-12])
+HARD_M = np.array([1e-6, 1e-3, 0.05, 0.3, 1.0])
+HARD_ETA = np.array([0.5, 1 / 1.5, 1.0, 1.5, 2.5])
+
+
+def test_analytic_functions_are_finite_on_hard_cases():
+    c, m, eta = np.meshgrid(HARD_COSINES, HARD_M, HARD_ETA, indexing="ij")
+    for name, value in [
+        ("fresnel_dielectric", brdf.fresnel_dielectric(c, eta)),
+        ("fresnel_schlick", brdf.fresnel_schlick(c, 0.04)),
+        *[(f"fresnel_conductor {n} {k}", brdf.fresnel_conductor(c, n, k))
+          for n, k in ((1.0, 0.0), (0.5, 0.0), (0.2, 3.5), (1.5, 1e-9))],
+        ("beckmann", brdf.beckmann(c, m)),
+        ("smith_schlick_g", brdf.smith_schlick_g(c, c[::-1], m)),
+        ("t1", brdf.t1(c, c[::-1], m, eta)),
+        ("t2", brdf.t2(c, c[::-1], m)),
+    ]:
+        assert np.isfinite(value).all(), (name, c[~np.isfinite(value)][:5])
+        assert (value >= 0).all(), name
+
+
+def test_grazing_vectors_give_finite_brdfs():
+    """The measured NaN: n = z, l = (1, 0, 1e-100), v = (0, 1, 1e-100) (cos δ ≈ 7e-101)."""
+    n = np.array([0.0, 0.0, 1.0])
+    for tiny in (1e-100, 1e-200, 5e-324, 0.0):
+        l, v = np.array([1.0, 0.0, tiny]), np.array([0.0, 1.0, tiny])
+        for m in HARD_M:
+            for eta in HARD_ETA:
+                ts = brdf.torrance_sparrow(n, l, v, m, eta)
+                mf = brdf.microfacet_brdf(n, l, v, m, eta)
+                assert np.isfinite(ts) and np.isfinite(mf) and ts >= 0 and mf >= 0, (tiny, m, eta)
+
+
+def test_beckmann_is_continuous_down_to_zero():
+    """D(c) in logarithms agrees with the direct formula where that is exact, and falls to 0
+    smoothly: no jump anywhere on a fine grid of c down to denormal values."""
+    for m in HARD_M:
+        c = np.geomspace(1e-300, 1.0, 20000)
+        d = brdf.beckmann(c, m)
+        with np.errstate(all="ignore"):
+            direct = np.exp(-(1 - c * c) / (c * c * m * m)) / (m * m * c ** 4)
+        ok = np.isfinite(direct) & (direct > 1e-250) & (direct < 1e250)
+        assert np.allclose(d[ok], direct[ok], rtol=1e-9), m
+        peak = min(1.0, 1 / (m * np.sqrt(2)))        # d ln D / dc = 0 at c² = 1/(2m²)
+        assert (np.diff(d[c <= peak]) >= 0).all()      # rises to its peak, no jump on the way
+        assert d[0] == 0.0
+
+
+def test_fresnel_is_continuous_across_the_critical_angle():
+    for eta in (1 / 1.5, 0.5):
+        crit = np.sqrt(1 - eta * eta)           # cos θ at the critical angle from inside
+        inside = brdf.fresnel_dielectric(crit - np.array([1e-12, 1e-9, 1e-6]), eta)
+        assert (inside == 1.0).all()                    # total internal reflection
+        gaps = 1 - brdf.fresnel_dielectric(crit + np.array([1e-14, 1e-12, 1e-9, 1e-6]), eta)
+        assert (np.diff(gaps) > 0).all() and gaps[0] < 1e-4   # F → 1 as θ → the critical angle
+
+
+def test_microfacet_brdf_is_the_textbook_form_where_that_is_well_conditioned():
+    rng = np.random.default_rng(11)
+    n = np.tile([0.0, 0.0, 1.0], (500, 1))
+    l = rng.normal(size=(500, 3)) + [0, 0, 1.5]
+    v = rng.normal(size=(500, 3)) + [0, 0, 1.5]
+    for m in (0.1, 0.3, 0.6):
+        ca, cb, cd, ct = brdf.cosines(n, l / np.linalg.norm(l, axis=1, keepdims=True),
+                                      v / np.linalg.norm(v, axis=1, keepdims=True))
+        ok = (ca > 1e-3) & (cb > 1e-3)
+        textbook = (brdf.fresnel_dielectric(ct, 1.5) * brdf.smith_schlick_g(ca, cb, m)
+                    * brdf.beckmann(cd, m) / np.pi / (4 * ca * cb))
+        assert np.allclose(brdf.microfacet_brdf(n, l, v, m, 1.5)[ok], textbook[ok], rtol=1e-12)

@@ -53,3 +53,18 @@ def test_another_rasteriser_still_passes(lesson):
         worse = compare.compare(img * 1.15, refs[name], lesson.tolerance_for(name),
                                 with_flip=False)
         assert worse.status == "fail", (name, worse.figures)
+
+
+def test_remaking_references_keeps_identical_files(tmp_path):
+    """`playground refs` after a change that renders the same half floats writes no new bytes
+    (the repository stays lean); the metadata records the solution it was made from."""
+    import shutil
+    src = lessons.get("phong-table")
+    copy_dir = tmp_path / "phong-table"
+    shutil.copytree(src.path, copy_dir, ignore=shutil.ignore_patterns("figures"))
+    lesson = lessons.load(copy_dir)
+    before = {p.name: p.read_bytes() for p in lesson.reference_dir.glob("*.exr")}
+    done = dict(references.make(lesson))
+    assert set(done.values()) == {"kept (identical)"}, done
+    assert {p.name: p.read_bytes() for p in lesson.reference_dir.glob("*.exr")} == before
+    assert references.meta(lesson)["solution_sha256"] == lesson.solution_hash()

@@ -166,3 +166,15 @@ def test_the_pack_carries_no_shader_to_copy():
              if p.suffix in (".glsl", ".frag", ".vert") and "vec3 shade(" in p.read_text()
              and p.relative_to(LESSON.path).parts[0] not in ("solution", "starter")]
     assert not found
+
+
+def test_the_solutions_fresnel_is_exact_and_finite_past_the_critical_angle():
+    """The solution's own fresnel(): NaN for η < 1 past the critical angle (g² < 0) before."""
+    import numpy as np
+    from playground.optics import brdf
+    sol = student_module(LESSON.solution_dir, "ts.py")
+    c = np.linspace(0.0, 1.0, 2001)
+    for eta in (1 / 1.5, 0.5, 1.33, 1.5, 2.4):
+        f = sol.fresnel(c, eta)
+        assert np.isfinite(f).all(), eta
+        assert np.allclose(f, brdf.fresnel_dielectric(c, eta), atol=1e-12), eta

@@ -53,6 +53,10 @@ def make(lesson, only_missing: bool = False, only_failed: bool = False) -> list[
             if compare(img, old[name], lesson.tolerance_for(name), with_flip=False).status != "fail":
                 done.append((name, "kept (passes)"))
                 continue
+        if name in old and old[name].shape == img.shape and \
+                np.array_equal(old[name], img.astype(np.float16).astype(np.float32)):
+            done.append((name, "kept (identical)"))   # the same half floats: no new bytes
+            continue
         images.write(path(lesson, name), img, half=True)
         done.append((name, "written"))
     m = meta(lesson)

@@ -64,14 +64,18 @@ def fresnel_dielectric(cos_theta, eta):
 def fresnel_conductor(cos_theta, n, k):
     """Exact unpolarised Fresnel reflectance of a conductor with complex index n + ik (per channel:
     pass arrays for RGB). Uses the complex form of the same equations as the dielectric."""
-    c = np.clip(np.abs(np.asarray(cos_theta, dtype=np.float64)), 0.0, 1.0)
+    # c below 1e-150 is grazing to double precision; above it c² is not denormal, whose complex
+    # division overflows
+    c = np.clip(np.abs(np.asarray(cos_theta, dtype=np.float64)), 1e-150, 1.0)
     eta = np.asarray(n, dtype=np.float64) + 1j * np.asarray(k, dtype=np.float64)
     if eta.ndim:
         c = c[..., None]              # a per-channel index adds a trailing channel axis
     ct = np.sqrt(1.0 - (1.0 - c * c) / (eta * eta))
-    rs = np.abs((c - eta * ct) / (c + eta * ct)) ** 2
-    rp = np.abs((eta * c - ct) / (eta * c + ct)) ** 2
-    return 0.5 * (rs + rp)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rs = np.abs((c - eta * ct) / (c + eta * ct)) ** 2
+        rp = np.abs((eta * c - ct) / (eta * c + ct)) ** 2
+    # 0/0 only at grazing incidence onto an index of exactly 1 (no interface): no reflection
+    return 0.5 * (np.nan_to_num(rs, nan=0.0) + np.nan_to_num(rp, nan=0.0))
 
 
 def fresnel_schlick(cos_theta, f0):
@@ -86,10 +90,11 @@ def beckmann(cos_delta, m):
     c = np.asarray(cos_delta, dtype=np.float64)
     m = np.asarray(m, dtype=np.float64)
     pos = c > 0.0
-    c2 = np.where(pos, c * c, 1.0)
-    tan2 = (1.0 - c2) / c2
-    with np.errstate(over="ignore", under="ignore"):
-        d = np.exp(-tan2 / (m * m)) / (m * m * c2 * c2)
+    cc = np.where(pos, np.minimum(c, 1.0), 1.0)
+    # in logarithms: c² and c⁴ underflow for c ≲ 1e-80 (0/0 = NaN), where D is 0 by far
+    with np.errstate(over="ignore", under="ignore", divide="ignore"):
+        tan2 = (1.0 - cc * cc) / (cc * cc)
+        d = np.exp(-tan2 / (m * m) - 2.0 * np.log(m) - 4.0 * np.log(cc))
     return np.where(pos, d, 0.0)
 
 
@@ -146,6 +151,9 @@ def microfacet_brdf(n, l, v, m, eta):
     """The modern BRDF f = F·G·D̂/(4 cos α cos β), D̂ = D/π; 0 below either horizon."""
     ca, cb, cd, ct = cosines(_unit(n), _unit(l), _unit(v))
     ok = (ca > 0) & (cb > 0)
-    den = np.where(ok, 4.0 * ca * cb, 1.0)
-    f = fresnel_dielectric(ct, eta) * smith_schlick_g(ca, cb, m) * beckmann(cd, m) / np.pi / den
+    k = smith_schlick_k(m)
+    a, b = np.where(ok, np.clip(ca, 0.0, 1.0), 1.0), np.where(ok, np.clip(cb, 0.0, 1.0), 1.0)
+    # G1(c)/c = 1/(c(1 − k) + k): no division by 4 cos α cos β, which underflows to 0 at grazing
+    g_over = 1.0 / ((a * (1.0 - k) + k) * (b * (1.0 - k) + k))
+    f = fresnel_dielectric(ct, eta) * beckmann(cd, m) / np.pi * g_over / 4.0
     return np.where(ok, f, 0.0)

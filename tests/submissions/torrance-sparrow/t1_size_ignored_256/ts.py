@@ -5,10 +5,11 @@ import numpy as np
 def fresnel(c, eta):
     """Exact unpolarised Fresnel reflectance of a dielectric (Cook & Torrance's form)."""
     c = np.clip(c, 0.0, 1.0)
-    g = np.sqrt(eta * eta - 1.0 + c * c)
+    g2 = eta * eta - 1.0 + c * c
+    g = np.sqrt(np.maximum(g2, 0.0))          # g² < 0: total internal reflection (eta < 1)
     with np.errstate(invalid="ignore", divide="ignore"):
         f = 0.5 * (g - c) ** 2 / (g + c) ** 2 * (1 + ((c * (g + c) - 1) / (c * (g - c) + 1)) ** 2)
-    return np.where(c > 0, f, 1.0)
+    return np.where((c > 0) & (g2 > 0), f, 1.0)
 
 
 def beckmann(c, m):
