@@ -204,3 +204,52 @@ def test_microfacet_brdf_is_the_textbook_form_where_that_is_well_conditioned():
         textbook = (brdf.fresnel_dielectric(ct, 1.5) * brdf.smith_schlick_g(ca, cb, m)
                     * brdf.beckmann(cd, m) / np.pi / (4 * ca * cb))
         assert np.allclose(brdf.microfacet_brdf(n, l, v, m, 1.5)[ok], textbook[ok], rtol=1e-12)
+
+
+# ---- exact Smith shadowing for Beckmann, and the V-cavity -------------------------------------
+@pytest.mark.parametrize("m,theta_o", [(0.1, 1.55), (0.3, 1.0), (0.3, 1.4), (0.6, 1.55)])
+def test_exact_smith_g1_is_the_visible_normal_normalisation(m, theta_o):
+    """Independent truth, by quadrature of D alone: Smith's G1(o) is the factor that makes the
+    visible projected microfacet area equal the macro-surface's, G1(o) ∫ ⟨o, h⟩⁺ D(h)/π dω_h =
+    cos θ_o (D/π has unit projected area, since ∫ D cos δ dω = π)."""
+    from scipy import integrate
+    o = np.array([np.sin(theta_o), 0.0, np.cos(theta_o)])
+
+    def f(phi, th):
+        h = np.array([np.sin(th) * np.cos(phi), np.sin(th) * np.sin(phi), np.cos(th)])
+        return max(0.0, o @ h) * float(brdf.beckmann(np.cos(th), m)) / np.pi * np.sin(th)
+    area, _ = integrate.dblquad(f, 0, min(np.pi / 2, np.arctan(9 * m)), 0, 2 * np.pi,
+                                epsabs=1e-10, epsrel=1e-8)
+    assert float(brdf.smith_beckmann_g1(np.cos(theta_o), m)) == pytest.approx(
+        np.cos(theta_o) / area, rel=1e-6)
+
+
+def test_exact_smith_g1_limits_and_the_finite_t2():
+    c = np.concatenate([[0.0, 5e-324, 1e-300, 1e-12], np.linspace(1e-3, 1, 400)])
+    for m in HARD_M:
+        g = brdf.smith_beckmann_g1(c, m)
+        assert np.isfinite(g).all() and (np.diff(g) >= -1e-15).all() and g[-1] == 1.0
+        over = brdf.smith_beckmann_g1_over_c(c, m)
+        assert np.isfinite(over).all()
+        assert over[0] == pytest.approx(2 * np.sqrt(np.pi) / m, rel=1e-12)   # c → 0
+        assert np.allclose(over[4:] * c[4:], g[4:], rtol=1e-12)
+        t2 = brdf.t2_exact(c[:, None], c[None, :], m)
+        assert np.isfinite(t2).all() and (t2[0] == 0).all() and (t2[:, 0] == 0).all()
+    # where Schlick's fit is close to it, and where it is not (grazing, rough)
+    c = np.linspace(0.05, 1, 200)
+    assert np.abs(brdf.smith_schlick_g1(c, 0.1) - brdf.smith_beckmann_g1(c, 0.1)).max() > 0.3
+    assert np.abs(brdf.smith_schlick_g1(c[c > 0.5], 0.1)
+                  - brdf.smith_beckmann_g1(c[c > 0.5], 0.1)).max() < 0.08
+
+
+def test_vcavity_g_is_cook_torrances():
+    n = np.array([0.0, 0.0, 1.0])
+    assert brdf.vcavity_g(n, n, n) == 1.0                   # normal incidence: no shadowing
+    v = np.array([np.sin(1.4), 0.0, np.cos(1.4)])
+    # l = n: h halfway, n·h = v·h = cos 0.7, so the masking term is 2 n·v = 2 cos 1.4
+    assert brdf.vcavity_g(n, n, v) == pytest.approx(2 * np.cos(1.4), rel=1e-12)
+    assert brdf.vcavity_g(n, v, n) == pytest.approx(2 * np.cos(1.4), rel=1e-12)   # shadowing
+    assert brdf.vcavity_g(n, n, -v) == 0.0                  # viewer below the surface
+    rng = np.random.default_rng(5)
+    g = brdf.vcavity_g(np.tile(n, (1000, 1)), rng.normal(size=(1000, 3)), rng.normal(size=(1000, 3)))
+    assert ((g >= 0) & (g <= 1)).all()

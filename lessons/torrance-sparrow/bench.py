@@ -246,10 +246,39 @@ def singularity(out: Path, m: float = 0.2) -> list[dict]:
     return rows
 
 
+def shadowing(out: Path, samples: int = 200_000) -> list[dict]:
+    """Schlick's G and the V-cavity against the exact Smith–Beckmann G, float64, over light and
+    view directions drawn uniformly from the upper hemisphere (n = z): the ratio to exact."""
+    rng = np.random.default_rng(1999)
+    d = rng.normal(size=(2, samples, 3))
+    d[..., 2] = np.abs(d[..., 2])
+    l, v = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    n = np.tile([0.0, 0.0, 1.0], (samples, 1))
+    ca, cb = l[:, 2], v[:, 2]
+    rows = []
+    for m in (0.1, 0.3, 0.5):
+        exact = brdf.smith_beckmann_g1(ca, m) * brdf.smith_beckmann_g1(cb, m)
+        for name, g in (("Smith–Schlick", brdf.smith_schlick_g(ca, cb, m)),
+                        ("V-cavity", brdf.vcavity_g(n, l, v))):
+            ok = exact > 1e-6
+            r = g[ok] / exact[ok]
+            rows.append({"m": m, "G": name, "mean_ratio": float(r.mean()),
+                         "p5_ratio": float(np.percentile(r, 5)), "min_ratio": float(r.min()),
+                         "max_ratio": float(r.max())})
+    lines = ["| m | G | mean ratio to exact Smith | 5th percentile | min | max |",
+             "|---|---|---|---|---|---|"]
+    lines += [f"| {r['m']:g} | {r['G']} | {r['mean_ratio']:.3f} | {r['p5_ratio']:.3f} | "
+              f"{r['min_ratio']:.3f} | {r['max_ratio']:.3f} |" for r in rows]
+    (out / "ts_shadowing.md").write_text("\n".join(lines) + "\n")
+    return rows
+
+
 def main(out: Path, quick: bool = False, figures: bool = False) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows = speed_error(out, quick)
     sing = singularity(out)
+    shadowing(out, 20_000 if quick else 200_000)
+    print((out / "ts_shadowing.md").read_text())
     print((out / "ts_speed_error.md").read_text())
     best = [r for r in rows if r.get("pareto")]
     print("Pareto-best:", ", ".join(f"{r['path']} {r['precision']} {r['size'] or ''}".strip()
@@ -264,5 +293,6 @@ def main(out: Path, quick: bool = False, figures: bool = False) -> int:
     if figures:
         for name in ("ts_speed_error.png", "ts_speed_error.md", "ts_singularity.png"):
             shutil.copy(out / name, HERE / "figures" / name)
-    print(f"wrote {out}/ts_speed_error.{{csv,md,png}} and ts_singularity.{{csv,png}}")
+    print(f"wrote {out}/ts_speed_error.{{csv,md,png}}, ts_singularity.{{csv,png}} and "
+          "ts_shadowing.md")
     return 0

@@ -16,6 +16,8 @@ The π form is 4× the modern one: torrance_sparrow = 4 · microfacet_brdf · co
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -113,6 +115,62 @@ def smith_schlick_g(cos_alpha, cos_beta, m):
     """G(cos α, cos β) = G1(cos α)·G1(cos β), G1(c) = c/(c(1−k) + k): depends on α and β only,
     which is what makes the split into T1(cos θ, cos δ)·T2(cos α, cos β) exact."""
     return smith_schlick_g1(cos_alpha, m) * smith_schlick_g1(cos_beta, m)
+
+
+_ERFC = np.frompyfunc(math.erfc, 1, 1)
+
+
+def smith_beckmann_lambda(c, m):
+    """Smith's Λ for the Beckmann distribution, exact (the erf form): with a = c/(m√(1 − c²)),
+    Λ = (exp(−a²)/(a√π) − erfc(a))/2; 0 at normal incidence, → ∞ at grazing."""
+    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
+    m = np.asarray(m, dtype=np.float64)
+    s = np.sqrt(np.maximum(1.0 - c * c, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        a = np.where(s > 0, c / (m * s), np.inf)
+        lam = 0.5 * (np.exp(-a * a) / (a * np.sqrt(np.pi)) - np.asarray(_ERFC(a), dtype=np.float64))
+    lam = np.where(a > 26.0, 0.0, lam)        # exp(−a²) underflows: Λ is 0 to double precision
+    return np.where(c > 0, np.maximum(lam, 0.0), np.inf)
+
+
+def smith_beckmann_g1(c, m):
+    """The exact Smith masking of Beckmann microfacets, G1 = 1/(1 + Λ): like Schlick's fit it
+    depends on one cosine only, so T1·T2 stays an exact split with it."""
+    lam = smith_beckmann_lambda(c, m)
+    return np.where(np.isfinite(lam), 1.0 / (1.0 + lam), 0.0)
+
+
+def smith_beckmann_g1_over_c(c, m):
+    """G1(c)/c without dividing by c: finite as c → 0, where it tends to 2√π/m (for T2)."""
+    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
+    m = np.asarray(m, dtype=np.float64)
+    s = np.sqrt(np.maximum(1.0 - c * c, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        a = np.where(s > 0, c / (m * s), np.inf)
+        # 1/(c(1 + Λ)) with cΛ = (c/2)(exp(−a²)/(a√π) − erfc(a)) and c/a = m s
+        c_lam = 0.5 * (m * s * np.exp(-a * a) / np.sqrt(np.pi) - c * np.asarray(_ERFC(a), dtype=np.float64))
+    c_lam = np.where(a > 26.0, 0.0, np.maximum(c_lam, 0.0))
+    return 1.0 / (c + c_lam)
+
+
+def vcavity_g(n, l, v):
+    """Cook–Torrance's V-cavity shadowing, min(1, 2(n·h)(n·v)/(v·h), 2(n·h)(n·l)/(v·h)): it
+    depends on h too, so it does not split into tables of (cos α, cos β) — for comparison."""
+    n, l, v = _unit(n), _unit(l), _unit(v)
+    h = half_vector(l, v)
+    nh, nv, nl, vh = _dot(n, h), _dot(n, v), _dot(n, l), _dot(v, h)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.minimum(1.0, np.minimum(2 * nh * nv / vh, 2 * nh * nl / vh))
+    return np.where((nl > 0) & (nv > 0) & (vh > 0), np.clip(g, 0.0, 1.0), 0.0)
+
+
+def t2_exact(cos_alpha, cos_beta, m):
+    """T2 with the exact Smith G: G1(α) G1(β)/(π cos β); 0 where cos α ≤ 0 or cos β ≤ 0."""
+    a = np.asarray(cos_alpha, dtype=np.float64)
+    b = np.asarray(cos_beta, dtype=np.float64)
+    ok = (a > 0.0) & (b > 0.0)
+    val = smith_beckmann_g1(a, m) * smith_beckmann_g1_over_c(np.where(ok, b, 1.0), m) / np.pi
+    return np.where(ok, val, 0.0)
 
 
 def t1(cos_theta, cos_delta, m, eta):
