@@ -64,7 +64,10 @@ def render(scene, ctx) -> np.ndarray:
             uniforms["u_specular"] = tuple(np.clip(np.asarray(mat["specular"], dtype=float)
                                                    * np.asarray(mat["light_color"]), 0.0, 1.0))
             geo = rnd.gpu_geometry(s.mesh, a_texcoord0=coords)
-            run(Pass(VERTEX_PATH, target, geo, uniforms=uniforms, textures={"u_table": tex}))
+            try:
+                run(Pass(VERTEX_PATH, target, geo, uniforms=uniforms, textures={"u_table": tex}))
+            finally:
+                geo.release()
         else:
             run(Pass(pixel_pipeline(ctx, "pixel_main.frag"), target, rnd.gpu_geometry(s.mesh),
                      uniforms=uniforms, textures={"u_table": tex}))

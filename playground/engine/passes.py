@@ -203,8 +203,12 @@ class Target:
 class Geometry:
     """Vertex buffers of a mesh on the GPU: attribute name -> (N, k) float array, plus triangles."""
 
-    def __init__(self, attributes: dict, indices):
+    def __init__(self, attributes: dict, indices, transient: bool = False):
+        """``transient``: made for one render (per-vertex data of a student's), released by
+        whoever runs it (:func:`playground.engine.render.run_passes` does); cached meshes are
+        not."""
         ctx = gpu.context()
+        self.transient = transient
         self.buffers = {}
         for name, arr in attributes.items():
             a = np.ascontiguousarray(np.asarray(arr, dtype=np.float32).reshape(len(arr), -1))
@@ -218,6 +222,15 @@ class Geometry:
             used = [(buf, fmt, name) for name, (buf, fmt) in self.buffers.items() if name in prog]
             self._vaos[key] = gpu.context().vertex_array(prog, used, self.ibo, index_element_size=4)
         return self._vaos[key]
+
+    def release(self) -> None:
+        """Free the GPU buffers and vertex arrays (GL objects have no garbage collector)."""
+        for vao in self._vaos.values():
+            vao.release()
+        for buf, _ in self.buffers.values():
+            buf.release()
+        self.ibo.release()
+        self._vaos, self.buffers = {}, {}
 
 
 @dataclass

@@ -55,7 +55,7 @@ def gpu_geometry(mesh: geometry.Mesh, **extra) -> Geometry:
         return hit[1]
     attrs = mesh.attributes()
     attrs.update(extra)
-    return Geometry(attrs, mesh.faces)
+    return Geometry(attrs, mesh.faces, transient=True)
 
 
 SHADERS = Path(__file__).resolve().parent / "shaders"
@@ -84,7 +84,8 @@ def run_passes(built) -> np.ndarray:
             run(p)
         return target.read_float()
     finally:
-        for obj in resources:
+        transient = {id(p.geometry): p.geometry for p in passes if p.geometry.transient}
+        for obj in [*resources, *transient.values()]:
             obj.release()
 
 
