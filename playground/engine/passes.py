@@ -130,6 +130,28 @@ def _texels(a: np.ndarray, precision: str) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float16 if precision == "float16" else np.float32)
 
 
+_LIVE: dict = {}                  # GL-owning object kind -> how many are made and not released
+
+
+def _made(obj) -> None:
+    _LIVE[type(obj).__name__] = _LIVE.get(type(obj).__name__, 0) + 1
+
+
+def _released(obj) -> bool:
+    """Count a release once; False if ``obj`` was released already (release is idempotent)."""
+    if getattr(obj, "_released", False):
+        return False
+    obj._released = True
+    _LIVE[type(obj).__name__] -= 1
+    return True
+
+
+def live_objects() -> dict:
+    """How many textures, targets and geometries are made and not yet released, by kind: a
+    render that leaves this as it found it leaks no GL object (tests/test_gpu_memory.py)."""
+    return {k: v for k, v in _LIVE.items() if v}
+
+
 class Texture:
     """A 2D texture made from a top-row-first array (H, W[, C]); UV (0, 0) is the bottom-left texel.
 
@@ -150,9 +172,11 @@ class Texture:
         self.nbytes = data.nbytes
         self.gl = gpu.context().texture((a.shape[1], a.shape[0]), a.shape[2], data.tobytes(),
                                         dtype=_DTYPES[precision])
+        _made(self)
 
     def release(self):
-        self.gl.release()
+        if _released(self):
+            self.gl.release()
 
 
 class CubeTexture:
@@ -167,9 +191,11 @@ class CubeTexture:
         self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes
         self.gl = gpu.context().texture_cube((a.shape[2], a.shape[1]), a.shape[3], data.tobytes(),
                                              dtype=_DTYPES[precision])
+        _made(self)
 
     def release(self):
-        self.gl.release()
+        if _released(self):
+            self.gl.release()
 
 
 class Target:
@@ -181,6 +207,7 @@ class Target:
         self.color = ctx.texture(self.size, 4, dtype=_DTYPES[precision])
         self.depth = ctx.depth_renderbuffer(self.size) if depth else None
         self.fbo = ctx.framebuffer([self.color], self.depth)
+        _made(self)
 
     def read(self) -> np.ndarray:
         """Pixels as (H, W, 4), top row first: float32 for float targets, uint8 for RGBA8."""
@@ -195,6 +222,8 @@ class Target:
         return px.astype(np.float32) / 255.0 if px.dtype == np.uint8 else px
 
     def release(self):
+        if not _released(self):
+            return
         for obj in (self.fbo, self.color, self.depth):
             if obj is not None:
                 obj.release()
@@ -215,6 +244,7 @@ class Geometry:
             self.buffers[name] = (ctx.buffer(a.tobytes()), f"{a.shape[1]}f")
         self.ibo = ctx.buffer(np.ascontiguousarray(indices, dtype=np.uint32).tobytes())
         self._vaos: dict = {}
+        _made(self)
 
     def vao(self, prog):
         key = id(prog)
@@ -225,6 +255,8 @@ class Geometry:
 
     def release(self) -> None:
         """Free the GPU buffers and vertex arrays (GL objects have no garbage collector)."""
+        if not _released(self):
+            return
         for vao in self._vaos.values():
             vao.release()
         for buf, _ in self.buffers.values():
