@@ -55,7 +55,7 @@ def problem() -> str | None:
         return ("bubblewrap is not installed: `sudo apt-get install bubblewrap` (Debian/Ubuntu; "
                 "`bash tools/setup.sh` does it), or your distribution's `bubblewrap` package.")
     # the real thing: this interpreter, in the student profile, as the sandbox user
-    cmd = command("student", [sys.executable, "-c", "import playground.engine"],
+    cmd = command("student", [sys.executable, "-S", "-c", "import playground.engine.gpu"],
                   uid=PROBE_UID if os.geteuid() == 0 else None)
     try:
         r = subprocess.run(cmd, capture_output=True, timeout=30)
