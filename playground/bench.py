@@ -166,6 +166,9 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
                 src = wrong[lesson.id][i % len(wrong[lesson.id])] if kind == 2 and wrong[lesson.id] \
                     else lesson.solution_dir
                 shutil.copytree(src, dest)
+                for glsl in dest.glob("*.frag"):   # each student's own text, as in a real class:
+                    with open(glsl, "a") as f:     # the shader cache then cannot hold it
+                        f.write(f"\n// student{i:03d}\n")
                 if kind == 3:
                     py = next(f for f in lesson.student_files if f.endswith(".py"))
                     with open(dest / py, "a") as f:

@@ -68,3 +68,24 @@ def test_grading_a_class_with_odd_folders(tmp_path):
         {f"image: {s}" for s in PHONG.scenes}
     assert all(float(r["score"]) == float(r["max"]) for r in erin)
     assert Path(tmp_path / "out" / "gradebook.csv").is_file()
+
+
+def test_grade_children_start_from_a_private_copy_of_a_warm_shader_cache(tmp_path, monkeypatch):
+    """The grader compiles every lesson's pipelines once (the solutions, trusted) into a Mesa
+    cache; each grade child copies it into its own temporary folder before its GL context
+    exists, so what one student's child writes there never reaches the next."""
+    from playground.grading import grade as grade_mod, gradechild
+    seed = grade_mod.warm_shader_cache([PHONG], tmp_path / "seed")
+    assert seed is not None and any(p.is_file() for p in seed.rglob("*"))
+    private = tmp_path / "child-tmp"
+    private.mkdir()
+    monkeypatch.setenv("PLAYGROUND_SHADER_SEED", str(seed))
+    monkeypatch.setenv("TMPDIR", str(private))
+    monkeypatch.setattr("tempfile.tempdir", None)
+    monkeypatch.delenv("MESA_SHADER_CACHE_DIR", raising=False)   # unset again afterwards
+    gradechild._private_shader_cache()
+    import os
+    mine = Path(os.environ["MESA_SHADER_CACHE_DIR"])
+    assert mine.is_relative_to(private) and "PLAYGROUND_SHADER_SEED" not in os.environ
+    assert sorted(p.relative_to(mine) for p in mine.rglob("*")) == \
+        sorted(p.relative_to(seed) for p in seed.rglob("*"))

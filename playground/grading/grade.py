@@ -98,10 +98,12 @@ def layout(folder: Path, lessons: list) -> tuple[dict, list[str]]:
 
 
 def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
-                  timeout: float | None, sandboxed: bool = True) -> list[dict]:
+                  timeout: float | None, sandboxed: bool = True,
+                  shader_seed: Path | None = None) -> list[dict]:
     """All lessons of one student in one grade child; a verdict per lesson, always.
     ``sandboxed``: bubblewrap for the student's Python and for the grade child (False: plain
-    processes, for ``--no-sandbox`` — results without integrity)."""
+    processes, for ``--no-sandbox`` — results without integrity). ``shader_seed``: a Mesa shader
+    cache made by :func:`warm_shader_cache`, which the grade child starts from."""
     verdicts, todo = {}, []
     sources, notes = layout(folder, lessons)
     for lesson in lessons:
@@ -113,7 +115,8 @@ def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
         else:
             todo.append(lesson)
     if todo:
-        verdicts.update(_run_child(student, sources, todo, out_dir, timeout, bool(sandboxed)))
+        verdicts.update(_run_child(student, sources, todo, out_dir, timeout, bool(sandboxed),
+                                   shader_seed))
     for v in verdicts.values():
         v["notes"] = [display_name(n) for n in notes]     # shown in the report and the console
         # the folder name exactly (a str with surrogate escapes if it is not UTF-8: the HTML
@@ -129,15 +132,36 @@ def _lesson_binds(lessons_root: Path) -> list[Path]:
             for p in sorted(lesson.iterdir()) if p.name not in ("solution", "__pycache__")]
 
 
-def _start_grade_child(work: Path, job: dict, sandboxed: bool, uid):
+def warm_shader_cache(lessons: list, folder: Path) -> Path | None:
+    """A Mesa shader cache with every pipeline of these lessons compiled: each lesson's
+    solution (trusted code; the starter where there is none, e.g. in a student pack) checked
+    once, in a process of its own, with the cache in ``folder``. Every grade child starts from a
+    private copy of it — about a sixth less CPU per student (measured with students' own GLSL
+    text, README "Speed"), with no channel from one student to the next. None if it failed."""
+    env = dict(os.environ, MESA_SHADER_CACHE_DIR=str(folder))
+    env.pop("MESA_SHADER_CACHE_DISABLE", None)
+    for lesson in lessons:
+        source = lesson.solution_dir if lesson.solution_dir.is_dir() else lesson.path / "starter"
+        try:
+            subprocess.run([sys.executable, "-m", "playground", "check", lesson.id, str(source),
+                            "--no-images", "--json"], env=sandbox.child_env(**env), timeout=300,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+    return folder if folder.is_dir() and any(folder.iterdir()) else None
+
+
+def _start_grade_child(work: Path, job: dict, sandboxed: bool, uid, shader_seed=None):
     argv = [sys.executable, "-m", "playground.grading.gradechild", str(work / "job.json")]
     (work / "job.json").write_text(json.dumps(job))
     os.chmod(work / "job.json", 0o644)
     env = {"HOME": "/tmp", "PLAYGROUND_LESSONS": str(lessons_mod.root()),
            # llvmpipe's render threads only contend with the other jobs on small images
-           "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "0")}
+           "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "0"),
+           **({"PLAYGROUND_SHADER_SEED": str(shader_seed)} if shader_seed else {})}
     if sandboxed:
         cmd = bwrap.command("gl", argv, ro=[work / "job.json", work / "in",
+                                            *([shader_seed] if shader_seed else []),
                                             *_lesson_binds(lessons_mod.root())],
                             rw=[work / "out"], env=env, uid=uid)
         return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -160,7 +184,7 @@ def _lines(stream, out: queue.Queue) -> None:
     out.put(None)
 
 
-def _run_child(student, sources, todo, out_dir, timeout, sandboxed) -> dict:
+def _run_child(student, sources, todo, out_dir, timeout, sandboxed, shader_seed=None) -> dict:
     t0 = time.monotonic()
     limit = timeout or sum(l.time_limit + 30 for l in todo)
     work = Path(tempfile.mkdtemp(prefix="playground-grade-"))
@@ -176,7 +200,7 @@ def _run_child(student, sources, todo, out_dir, timeout, sandboxed) -> dict:
             os.chown(work / "out", uid, uid)
         job = {"student_dir": str(work / "in"), "out_dir": str(work / "out"),
                "lessons": [l.id for l in todo], "nproc": sandbox.NPROC if uid else None}
-        proc = _start_grade_child(work, job, sandboxed, uid)
+        proc = _start_grade_child(work, job, sandboxed, uid, shader_seed)
         errors = frames.Tail(proc.stderr, 4000)
         lines: queue.Queue = queue.Queue()
         threading.Thread(target=_lines, args=(proc.stdout, lines), daemon=True).start()
@@ -333,6 +357,9 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
               file=sys.stderr)
     results.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix="playground-results-", dir=results.parent))
+    seed_dir = Path(tempfile.mkdtemp(prefix="playground-shaders-"))
+    os.chmod(seed_dir, 0o755)
+    seed = warm_shader_cache(chosen, seed_dir) if len(students) > 1 else None
     tick = _progress(len(students))
 
     def one(student):
@@ -340,7 +367,8 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
         if problem is None:
             try:
                 vs = grade_student(student, submissions / student, chosen,
-                                   staging / "students" / ids[student], timeout, sandboxed)
+                                   staging / "students" / ids[student], timeout, sandboxed,
+                                   seed)
             except OSError as exc:           # a lesson folder or file inside it unreadable
                 where = Path(exc.filename or student)
                 if where.is_relative_to(submissions):
@@ -374,6 +402,7 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
             p.rename(dest)
     finally:
         shutil.rmtree(staging, ignore_errors=True)     # also when writing failed half-way
+        shutil.rmtree(seed_dir, ignore_errors=True)
     if not sandboxed:
         print(NO_SANDBOX, file=sys.stderr)             # again, where the summary meets the eye
     return verdicts

@@ -24,6 +24,7 @@ def main(job_path: str) -> int:
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
     if job.get("nproc"):
         resource.setrlimit(resource.RLIMIT_NPROC, (job["nproc"], job["nproc"]))
+    _private_shader_cache()
     from ..checking import checker, lessons, sandbox
     runs = sys.stdin.buffer
     for lesson_id in job["lessons"]:
@@ -34,6 +35,23 @@ def main(job_path: str) -> int:
         sys.stdout.write(json.dumps(verdict.to_dict(), default=str) + "\n")
         sys.stdout.flush()
     return 0
+
+
+def _private_shader_cache() -> None:
+    """Start from the grader's warm shader cache (read-only here), copied into this process's
+    own temporary folder: Mesa needs to write to its cache, and nothing written here reaches
+    the next student. Before the GL context exists, which reads the variable."""
+    import os
+    import shutil
+    import tempfile
+    seed = os.environ.pop("PLAYGROUND_SHADER_SEED", "")
+    mine = os.path.join(tempfile.gettempdir(), "mesa-shader-cache")
+    if seed and os.path.isdir(seed):
+        try:
+            shutil.copytree(seed, mine, dirs_exist_ok=True)
+        except OSError:
+            return
+        os.environ["MESA_SHADER_CACHE_DIR"] = mine
 
 
 if __name__ == "__main__":
