@@ -3,6 +3,7 @@ without one: import only what the lesson allows, and each call has a time budget
 an endless loop costs only that call."""
 from __future__ import annotations
 
+import os
 import shutil
 
 import pytest
@@ -64,3 +65,24 @@ def test_warnings_name_the_students_own_file(sub, sandboxed):
     v = check_in(sub, sandboxed)
     assert "phong.py:" in v.log and "RuntimeWarning" in v.log, v.log
     assert "playground-student-" not in v.log and "/tmp" not in v.log, v.log
+
+
+@pytest.mark.skipif(bwrap.problem() is not None, reason="needs bubblewrap")
+def test_an_installed_copy_of_the_package_is_not_in_the_student_sandbox(tmp_path, monkeypatch):
+    """pip install without -e (the Gradescope bundle's set-up) puts all of the package — truth
+    included — in site-packages, which the sandbox binds for numpy: that copy is covered."""
+    import subprocess
+    import sys
+    site = tmp_path / "lib" / "site-packages"
+    (site / "playground" / "optics").mkdir(parents=True)
+    (site / "playground" / "optics" / "brdf.py").write_text("def t1(): ...\n")
+    monkeypatch.setattr(sys, "path", [*sys.path, str(site)])
+    assert site / "playground" in bwrap._installed_copies()
+    for p in (tmp_path, tmp_path / "lib", site, site / "playground", site / "playground" / "optics"):
+        os.chmod(p, 0o755)
+    code = f"import os; print(sorted(os.listdir({str(site / 'playground')!r})))"
+    uid = 65531 if os.geteuid() == 0 else None
+    # the fake site-packages is on sys.path, so it is bound with the interpreter's libraries
+    cmd = bwrap.command("student", [sys.executable, "-S", "-c", code], uid=uid)
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr

@@ -133,6 +133,18 @@ def _python_binds() -> list[str]:
     return args
 
 
+def _installed_copies() -> list[Path]:
+    """Folders named like this package in the interpreter's site-packages (and the package's own
+    folder, where it is imported from there)."""
+    found = {PACKAGE} if "site-packages" in PACKAGE.parts or "dist-packages" in PACKAGE.parts \
+        else set()
+    for entry in sys.path:
+        p = Path(entry or ".").resolve() / PACKAGE.name
+        if ("site-packages" in p.parts or "dist-packages" in p.parts) and p.is_dir():
+            found.add(p)
+    return sorted(found)
+
+
 def _gpu_binds() -> list[str]:
     args = []
     if os.path.isdir("/dev/dri"):
@@ -170,6 +182,11 @@ def command(profile: str, argv: list[str], *, ro: list = (), rw: list = (), env:
              "--perms", "1777", "--size", str(SHM_BYTES), "--tmpfs", "/dev/shm"]
     args += _system_binds() + _python_binds()
     if profile == "student":
+        # an installed copy of this package (pip install without -e, as in the Gradescope
+        # bundle) would bring all of it, truth included, with its site-packages: covered by an
+        # empty folder, on which the parts the student's side needs are bound again below
+        for cover in _installed_copies():
+            args += ["--tmpfs", str(cover)]
         for part in STUDENT_PACKAGE:
             p = PACKAGE / part
             args += ["--ro-bind", str(p), str(p)]
