@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from playground.checking.diagnosis import combine_material
 from playground.engine.camera import normalize
 
 
@@ -161,29 +162,7 @@ def shade_truth(n, l, v, model, table, mat, mistake=None):
     elif mistake != "no_gate":
         spec = np.where(nl > 0, spec, 0.0)
     diff = nl if mistake == "unclamped_diffuse" else np.maximum(nl, 0)
-    g = lambda k: np.asarray(mat[k], dtype=np.float64)   # noqa: E731
-    a, kd, ks, light = g("ambient"), g("diffuse"), g("specular"), g("light_color")
-    if mistake == "kd_ks_swapped":
-        kd, ks = ks, kd
-    if mistake == "no_ks":
-        ks = np.ones(3)
-    if mistake == "light_white":
-        light = np.ones(3)
-    if mistake and mistake.startswith("one_channel:"):           # e.g. u_specular.r for all
-        _, key, i = mistake.split(":")
-        one = {"ambient": a, "diffuse": kd, "specular": ks, "light_color": light}[key]
-        one = np.full(3, one[int(i)])
-        a, kd, ks, light = (one if key == k else x for k, x in
-                            (("ambient", a), ("diffuse", kd), ("specular", ks),
-                             ("light_color", light)))
-    d, s = kd * diff[..., None], ks * spec[..., None]
-    if mistake == "light_diffuse_only":
-        return a + light * d + s
-    if mistake == "light_specular_only":
-        return a + d + light * s
-    if mistake == "ambient_lit":
-        return light * (a + d + s)
-    return a + light * (d + s)
+    return combine_material(mat, diff, spec, mistake)
 
 
 # A lookup that misses the texel centres by a fraction of a texel: u = (c + 1)/2 and a

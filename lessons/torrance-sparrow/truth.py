@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from playground.optics import brdf
+from playground.checking.diagnosis import combine_material
 from playground.engine.camera import normalize
+from playground.optics import brdf
 
 
 # ---- float64 truth -----------------------------------------------------------------------------
@@ -139,29 +140,7 @@ def shade_truth(n, l, v, t1, t2, mat, mistake=None):
     if mistake == "spec_times_ca":
         spec = spec * np.maximum(ca, 0)
     diff = ca if mistake == "unclamped_diffuse" else np.maximum(ca, 0)
-    g = lambda k: np.asarray(mat[k], dtype=np.float64)   # noqa: E731
-    a, kd, ks, light = g("ambient"), g("diffuse"), g("specular"), g("light_color")
-    if mistake == "kd_ks_swapped":
-        kd, ks = ks, kd
-    if mistake == "no_ks":
-        ks = np.ones(3)
-    if mistake == "light_white":
-        light = np.ones(3)
-    if mistake and mistake.startswith("one_channel:"):           # e.g. u_specular.r for all
-        _, key, i = mistake.split(":")
-        one = {"ambient": a, "diffuse": kd, "specular": ks, "light_color": light}[key]
-        one = np.full(3, one[int(i)])
-        a, kd, ks, light = (one if key == k else x for k, x in
-                            (("ambient", a), ("diffuse", kd), ("specular", ks),
-                             ("light_color", light)))
-    d, s = kd * diff[..., None], ks * spec[..., None]
-    if mistake == "light_diffuse_only":
-        return a + light * d + s
-    if mistake == "light_specular_only":
-        return a + d + light * s
-    if mistake == "ambient_lit":
-        return light * (a + d + s)
-    return a + light * (d + s)
+    return combine_material(mat, diff, spec, mistake)
 
 
 # A lookup that misses the texel centres: u = c and a hard-coded size are one mistake with one

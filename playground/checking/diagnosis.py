@@ -27,3 +27,35 @@ def name_mistake(got, candidates: dict, bound: float, truth_err: float):
     if not errs or (len(errs) > 1 and errs[1][0] < 4 * errs[0][0] + 0.25 * bound):
         return None
     return errs[0][1], errs[0][0]
+
+
+def combine_material(mat: dict, diff, spec, mistake=None) -> np.ndarray:
+    """ambient + light colour · (k_d · diffuse + k_s · specular), (N, 3) float64, for
+    ``mat`` (ambient, diffuse, specular, light_color) and per-row ``diff``/``spec`` factors —
+    as a modelled mistake of putting a material together would, the same in every shading
+    lesson: ``kd_ks_swapped``, ``no_ks``, ``light_white``, ``light_diffuse_only``,
+    ``light_specular_only``, ``ambient_lit``, ``one_channel:<key>:<i>`` (one channel of a colour
+    used for all three)."""
+    g = lambda k: np.asarray(mat[k], dtype=np.float64)   # noqa: E731
+    a, kd, ks, light = g("ambient"), g("diffuse"), g("specular"), g("light_color")
+    if mistake == "kd_ks_swapped":
+        kd, ks = ks, kd
+    if mistake == "no_ks":
+        ks = np.ones(3)
+    if mistake == "light_white":
+        light = np.ones(3)
+    if mistake and mistake.startswith("one_channel:"):           # e.g. u_specular.r for all
+        _, key, i = mistake.split(":")
+        one = {"ambient": a, "diffuse": kd, "specular": ks, "light_color": light}[key]
+        one = np.full(3, one[int(i)])
+        a, kd, ks, light = (one if key == k else x for k, x in
+                            (("ambient", a), ("diffuse", kd), ("specular", ks),
+                             ("light_color", light)))
+    d, s = kd * np.asarray(diff)[..., None], ks * np.asarray(spec)[..., None]
+    if mistake == "light_diffuse_only":
+        return a + light * d + s
+    if mistake == "light_specular_only":
+        return a + d + light * s
+    if mistake == "ambient_lit":
+        return light * (a + d + s)
+    return a + light * (d + s)
