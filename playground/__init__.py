@@ -14,6 +14,10 @@ _OPTICS = ("brdf", "envmap", "environment", "mapbuild")
 def __getattr__(name):
     if name in _OPTICS:                     # lazy: `import playground` stays cheap for the CLI
         import importlib
+        import os
+        if not os.path.isfile(os.path.join(os.path.dirname(__file__), "optics", name + ".py")):
+            raise AttributeError(f"playground.{name} is not in this copy: a student pack holds "
+                                 "no truth (the instructor's copy has it)")
         return importlib.import_module(f"{__name__}.optics.{name}")
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

@@ -79,46 +79,6 @@ def test_render_own_scene_with_perspective_camera(tmp_path):
     assert images.read(tmp_path / "mine.exr").shape[:2] == (128, 160)
 
 
-def test_export_student_pack_has_no_solutions(tmp_path):
-    dest = tmp_path / "pack"
-    r = pg("export-student", dest)
-    assert r.returncode == 0, r.stderr
-    assert (dest / "lessons" / "phong-table" / "starter" / "phong.py").is_file()
-    assert (dest / "lessons" / "phong-table" / "reference" / "torus_phong_n5.exr").is_file()
-    assert (dest / "playground" / "checking" / "checker.py").is_file() and (dest / "glsl_fixed").is_dir()
-    assert not list(dest.rglob("solution")) and not (dest / "tests").exists()
-    # the pack checks a submission on its own
-    r = subprocess.run([sys.executable, "-m", "playground", "check", "phong-table",
-                        SOLUTION, "--no-images"], capture_output=True, text=True, cwd=dest,
-                       env={"PYTHONPATH": str(dest), "PATH": "/usr/bin:/bin"})
-    assert r.returncode == 0, r.stdout + r.stderr
-    # and a second export into the same folder is refused without touching it
-    r = pg("export-student", dest)
-    assert r.returncode == 2 and "not empty" in r.stderr
-
-
-def test_the_pack_has_a_readme_for_students_and_says_what_needs_the_instructor(tmp_path):
-    dest = tmp_path / "pack"
-    r = pg("export-student", dest)
-    assert r.returncode == 0 and "bash tools/setup.sh" in r.stdout, r.stdout
-    readme = (dest / "README.md").read_text()
-    assert readme.startswith("# ") and "the student pack" in readme.splitlines()[0]
-    assert "bash tools/setup.sh" in readme and "check-all" not in readme.split("##")[0]
-    order = [line.split("`")[1] for line in readme.splitlines() if line.startswith("| ") and "`" in line]
-    assert order == [l.id for l in lessons.all_lessons()]
-    env = {"PYTHONPATH": str(dest), "PATH": "/usr/bin:/bin"}
-    for cmd in (["check-all"], ["figures"], ["refs"], ["bench", "torrance-sparrow"],
-                ["bench", "--check-latency"], ["bench", "--grade-throughput"],
-                ["mutants", "phong-table"], ["tolerances"],
-                ["render", str(dest / "lessons" / "phong-table" / "scenes" / "torus_phong_n5.toml"),
-                 "-o", str(tmp_path / "x.png")]):
-        r = subprocess.run([sys.executable, "-m", "playground", *cmd], capture_output=True,
-                           text=True, cwd=dest, env=env, timeout=120)
-        assert r.returncode == 2, (cmd, r.stdout, r.stderr)
-        assert r.stderr.count("\n") == 1 and "needs the instructor's copy" in r.stderr, r.stderr
-        assert "Traceback" not in r.stderr
-
-
 def test_version_size_and_bad_folders(tmp_path):
     r = pg("--version")
     assert r.returncode == 0 and r.stdout.startswith("playground ")

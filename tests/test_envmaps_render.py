@@ -258,3 +258,12 @@ def test_bench_quick_run_and_its_claims(ctx, tmp_path):
 def test_figures_are_written(ctx, tmp_path):
     paths = LESSON.module("figures").main(tmp_path)
     assert len(paths) == 4 and all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_the_blend_alpha_is_the_share_of_sub_samples_in_the_disk():
+    """passes.disk_alpha (what the 1999 path blends the paraboloid halves with) is computed in
+    the lesson without mapbuild, which the student pack leaves behind: the same numbers."""
+    from playground.optics import mapbuild
+    for res, samples in ((37, 3), (64, 2), (8, 1)):
+        want = mapbuild.sample_dirs("paraboloid", res, samples, guard=False)[1][0].mean(-1)
+        assert np.array_equal(PASSES.disk_alpha(res, samples), want)

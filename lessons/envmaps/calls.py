@@ -86,6 +86,9 @@ class MapProbe:
     def __repr__(self):
         return f"MapProbe({self.name!r}, {self.extra['map']!r})"
 
+    def to_dict(self) -> dict:
+        return {"name": self.name, "map": self.extra["map"], "camera": self.camera}
+
 
 PROBES = (
     MapProbe("probe_sphere", {"kind": "sphere", "res": 40, "samples": 3, "environment": "probe"},

@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from playground.checking.submission import Check, messages, numeric_check
-from playground.optics import envmap
 
 from .calls import BUILDER, eye_to_world, map_key, map_spec, probes_for
 from .passes import probe, student_map
 from .truth import (PARABOLOID_MISTAKES, REFLECT_MISTAKES, SPHERE_MISTAKES, map_mistakes,
-                    paraboloid_truth, reflect_truth, sphere_truth, truth)
+                    paraboloid_truth, reflect_truth, rim_texels, sphere_truth, truth)
 
 # A texel is off when it differs by more than MAP_RTOL relative (+ MAP_ATOL); a map passes when
 # at most MAP_BAD_FRACTION of its texels are off (float32 and summation order aside, an equal
@@ -37,11 +36,6 @@ def _off(got, want) -> np.ndarray:
     if got.ndim == 3:                                   # a sphere map (res, res, 3)
         rtol = np.where(rim_texels(got.shape[0]), RIM_RTOL, MAP_RTOL)[..., None]
     return (np.abs(got - want) > rtol * np.abs(want) + MAP_ATOL).any(axis=-1)
-
-
-def rim_texels(res) -> np.ndarray:
-    """A sphere map's rim texels: those the rim cuts and those wholly past it."""
-    return ~envmap.texels_inside("sphere", res)
 
 
 def map_score(got, want) -> float:

@@ -17,7 +17,6 @@ from playground.engine import render as rnd
 from playground.engine import schema
 from playground.engine.passes import (Blend, CubeTexture, Pass, Pipeline, Sampler, Source, Target,
                                       Texture, run)
-from playground.optics import envmap, mapbuild
 
 from .calls import BUILDER, KIND_ID, env_function, eye_to_world, map_key, map_spec, probe_inputs
 from .truth import truth
@@ -109,7 +108,10 @@ def _pixel_pipeline(ctx, kind) -> Pipeline:
 def disk_alpha(res, samples) -> np.ndarray:
     """Per texel, the fraction of its sub-samples inside the paraboloid's disk (the alpha the 1999
     passes blend the two halves with); cached, read-only."""
-    a = mapbuild.sample_dirs("paraboloid", res, samples, guard=False)[1][0].mean(-1)
+    c = ((np.arange(res)[:, None] + (np.arange(samples)[None, :] + 0.5) / samples) / res).ravel()
+    s, t = np.broadcast_arrays(c[None, :], c[::-1, None])          # top row first: t = 1 at row 0
+    inside = (2 * s - 1) ** 2 + (2 * t - 1) ** 2 <= 1.0             # the sub-samples in the disk
+    a = inside.reshape(res, samples, res, samples).mean(axis=(1, 3))
     a.setflags(write=False)
     return a
 
@@ -212,6 +214,7 @@ def exact(scene, env=None) -> np.ndarray:
     g = rnd.gbuffer(scene, s)
     cov = g["coverage"]
     out = np.zeros((scene.height, scene.width, 4))
+    from playground.optics import envmap         # the instructor's figures and tests only
     r = envmap.reflect(g["view"][cov], cam.normalize(g["normal"][cov]))
     out[cov, :3] = (env or env_function(map_spec(scene)))(r)
     out[cov, 3] = 1.0

@@ -8,12 +8,19 @@ import functools
 
 import numpy as np
 
+from playground.checking.answers import recorded
 from playground.optics import envmap, mapbuild
 
 from .calls import env_function, eye_to_world, map_spec
 
 
 # ---- the scene's map -----------------------------------------------------------------------------
+@recorded
+def rim_texels(res) -> np.ndarray:
+    """A sphere map's rim texels: those the rim cuts and those wholly past it."""
+    return ~envmap.texels_inside("sphere", res)
+
+
 @functools.lru_cache(maxsize=64)        # the scenes' and probes' maps and the mistakes' variants
 def _truth(kind, res, samples, env, e2w, guard=True, rim=""):
     e2w = np.array(e2w).reshape(3, 3)
@@ -25,7 +32,7 @@ def _truth(kind, res, samples, env, e2w, guard=True, rim=""):
     return m
 
 
-def sub_sample_rho2(res, samples) -> np.ndarray:
+def _sub_sample_rho2(res, samples) -> np.ndarray:
     """x² + y² of every sub-sample of a disk map, (res, res, samples²) in
     :func:`playground.optics.mapbuild.sample_dirs`' layout ((x, y) = (2s − 1, 2t − 1), row 0 at
     t = 1; sub-sample a·samples + b is row a, column b of the texel's grid)."""
@@ -41,7 +48,7 @@ def _rim_variant(kind, res, samples, env, e2w, rim):
     black) and ``clamp`` (a paraboloid whose sub-samples past the rim take the rim's direction,
     as a sphere map does, instead of going on into the other hemisphere)."""
     d, _ = mapbuild.sample_dirs(kind, res, samples)
-    past = sub_sample_rho2(res, samples) > 1.0
+    past = _sub_sample_rho2(res, samples) > 1.0
     if kind == "paraboloid":
         past = np.broadcast_to(past, d.shape[:-1])
         if rim == "clamp":
@@ -56,6 +63,7 @@ def _rim_variant(kind, res, samples, env, e2w, rim):
     return value.mean(axis=-2).astype(np.float32)
 
 
+@recorded
 def truth(scene, **variant) -> np.ndarray:
     """The map the scene (or probe) should get, from :func:`playground.optics.mapbuild.build`
     (cached, read-only); ``variant`` overrides [map] keys, or gives ``guard``, ``rim`` ("black",
@@ -98,6 +106,7 @@ def _one_face(ref, f, how):
     return m
 
 
+@recorded(missing=dict)
 def map_mistakes(scene) -> dict:
     """hint -> function giving the map that mistake would produce (for this scene's or probe's
     inputs)."""
@@ -158,6 +167,7 @@ def map_mistakes(scene) -> dict:
 
 
 # ---- the lookups of lookup.frag ------------------------------------------------------------------
+@recorded
 def reflect_truth(n, v, mistake=None):
     d = np.sum(n * v, -1, keepdims=True)
     return {None: 2 * d * n - v, "neg": v - 2 * d * n, "swapped": n - 2 * d * v,
@@ -165,6 +175,7 @@ def reflect_truth(n, v, mistake=None):
             "plus_v": 2 * d * n + v}[mistake]
 
 
+@recorded
 def paraboloid_truth(r, mistake=None):
     z = np.abs(r[:, 2])
     back = r[:, 2] < 0
@@ -188,6 +199,7 @@ def paraboloid_truth(r, mistake=None):
     return np.concatenate([st, half[:, None].astype(float)], -1)
 
 
+@recorded
 def sphere_truth(r, mistake=None):
     if mistake is None:
         return np.stack(envmap.sphere_map_coords(r), -1)

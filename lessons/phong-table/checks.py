@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from playground.checking.answers import model as model_of
 from playground.checking.diagnosis import name_mistake
 from playground.checking.submission import Check, messages, numeric_check
 from playground.engine import render as rnd
 
 from .calls import PROBE_LIGHTS, probe_inputs, table_requests
 from .passes import probe_shade
-from .truth import (SHADER_MISTAKES, shade_truth, shader_hint, table_mistakes,
+from .truth import (SHADER_MISTAKES, shade_truth, table_mistakes,
                     table_truth, texcoord_mistakes, texcoords_truth)
 
 # The shader probe: per model its own table (exponent, size), neither size 256 nor 1024 nor
@@ -40,7 +41,8 @@ def _table_messages(ctx, key, exponent, size) -> list[str]:
         return [f"{what} returned {len(t)} entries, fewer than the {size} asked for: return "
                 "`size` entries (np.linspace(-1, 1, size)); the checker asks for the sizes the "
                 "scenes and its probes need."]
-    truth = table_truth(exponent, len(t))
+    size = len(t)                                       # a finer table is judged as it is
+    truth = table_truth(exponent, size)
     err = np.abs(t - truth).max()
     if err <= TABLE_TOL:
         return []
@@ -48,7 +50,7 @@ def _table_messages(ctx, key, exponent, size) -> list[str]:
     # Whole-table mistakes first: when one explains the table (and better than the truth and
     # every other model do), its hint alone is shown, since the end-point and sign messages
     # below would only list its symptoms (T(1) = 0, T(-1) = 1).
-    found = name_mistake(t, dict(table_mistakes(exponent, len(t), truth)), TABLE_BOUND, err)
+    found = name_mistake(t, dict(table_mistakes(exponent, size, truth)), TABLE_BOUND, err)
     if found:
         return [f"{what}: {found[0]}"]
     msgs = []
@@ -123,8 +125,9 @@ def _shader_messages(ctx) -> list[str]:
             continue
         preds: dict = {}
         for name in SHADER_MISTAKES:
-            preds.setdefault(shader_hint(name, size), []).append(
-                shade_truth(n, l, v, model, table, mat, name))
+            pred = model_of(shade_truth, n, l, v, model, table, mat, name)
+            if pred is not None:
+                preds.setdefault(SHADER_MISTAKES[name].format(size=size), []).append(pred)
         found = name_mistake(out, preds, SHADER_BOUND, diff.max())
         if found:
             msgs.append(f"phong.frag ({model}): {found[0]}")

@@ -10,21 +10,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from playground.checking.answers import recorded
 from playground.checking.diagnosis import combine_material
 from playground.engine.camera import normalize
 
 
 # ---- the table --------------------------------------------------------------------------------
+@recorded
 def table_truth(exponent, size):
     return np.maximum(np.linspace(-1.0, 1.0, size), 0.0) ** exponent
 
 
-def srgb_encode(x):
+def _srgb_encode(x):
     x = np.clip(x, 0.0, None)
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
 
 
-def srgb_decode(x):
+def _srgb_decode(x):
     x = np.clip(x, 0.0, None)
     return np.where(x <= 0.04045, x / 12.92, np.power((x + 0.055) / 1.055, 2.4))
 
@@ -38,6 +40,7 @@ DECODE_HINT = ("your table is gamma-decoded (sRGB to linear, or ^2.2), so it fal
                "cos^{fit}: the lobe max(c, 0)^n already is linear; store it as it is.")
 
 
+@recorded(missing=list)
 def table_mistakes(exponent, size, truth):
     """(hint, candidate tables) for the whole-table mistakes students make."""
     cosines = [np.cos(np.linspace(a, b, size))
@@ -58,15 +61,15 @@ def table_mistakes(exponent, size, truth):
          "c_i = -1 + 2i/(N-1), and the first half (c < 0) is 0.",
          [np.linspace(0.0, 1.0, size) ** exponent]),
         (GAMMA_HINT.format(fit=f"{exponent / 2.2:.3g}"),
-         [srgb_encode(truth), truth ** (1 / 2.2), truth ** (1 / 2.4)]),
+         [_srgb_encode(truth), truth ** (1 / 2.2), truth ** (1 / 2.4)]),
         (DECODE_HINT.format(fit=f"{exponent * 2.2:.3g}"),
-         [srgb_decode(truth), truth ** 2.2, truth ** 2.4]),
+         [_srgb_decode(truth), truth ** 2.2, truth ** 2.4]),
     ]
     return found
 
 
 # ---- texture coordinates ----------------------------------------------------------------------
-def cosine(n, l, v, model):
+def _cosine(n, l, v, model):
     """Phong r·v (r = 2(n·l)n − l) or Blinn n·h, for unit row vectors."""
     nl = np.sum(n * l, axis=-1)
     if model == "phong":
@@ -74,15 +77,17 @@ def cosine(n, l, v, model):
     return np.sum(n * normalize(l + v), axis=-1)
 
 
+@recorded
 def texcoords_truth(n, l, v, model):
-    return np.where(np.sum(n * l, axis=-1) > 0, cosine(n, l, v, model), -1.0)
+    return np.where(np.sum(n * l, axis=-1) > 0, _cosine(n, l, v, model), -1.0)
 
 
+@recorded(missing=dict)
 def texcoord_mistakes(n, l, v, model) -> dict:
     """Hint -> the texture coordinates that mistake gives, for the same inputs."""
     other = "blinn" if model == "phong" else "phong"
     nl = np.sum(n * l, axis=-1)
-    c = cosine(n, l, v, model)
+    c = _cosine(n, l, v, model)
     truth = np.where(nl > 0, c, -1.0)
     v0 = np.broadcast_to(np.asarray(v)[:1], np.shape(v))
     vz = np.broadcast_to([0.0, 0.0, 1.0], np.shape(v))
@@ -113,12 +118,12 @@ def texcoord_mistakes(n, l, v, model) -> dict:
 
 
 # ---- the shader --------------------------------------------------------------------------------
-def texel_u(c, size):
+def _texel_u(c, size):
     """The texture coordinate that puts cosine c on its texel's centre in an N-entry table."""
     return (0.5 * (np.asarray(c) + 1) * (size - 1) + 0.5) / size
 
 
-def lookup_u(table, u):
+def _lookup_u(table, u):
     """What GL_LINEAR with GL_CLAMP_TO_EDGE returns at texture coordinate u (texel i's centre
     is at u = (i + 0.5)/N)."""
     size = len(table)
@@ -126,11 +131,12 @@ def lookup_u(table, u):
     return np.interp(x, np.arange(size), table)
 
 
-def table_lookup(table, c):
+def _table_lookup(table, c):
     """The table at cosine c, looked up as the lesson asks (texel centres)."""
-    return lookup_u(table, texel_u(c, len(table)))
+    return _lookup_u(table, _texel_u(c, len(table)))
 
 
+@recorded
 def shade_truth(n, l, v, model, table, mat, mistake=None):
     """L = k_a + L_light (k_d max(n·l, 0) + k_s T(c)), T looked up in ``table`` as GL does; with
     ``mistake``, what a shader with that mistake returns (the names of SHADER_MISTAKES)."""
@@ -140,7 +146,7 @@ def shade_truth(n, l, v, model, table, mat, mistake=None):
         l = -l
     nl = np.sum(nn * l, axis=-1)
     m = {"model_swapped": "blinn" if model == "phong" else "phong"}.get(mistake, model)
-    c = cosine(nn, l, v, m)
+    c = _cosine(nn, l, v, m)
     if mistake == "reflect_sign" and m == "phong":
         c = -c
     if mistake == "h_unnormalized" and model == "blinn":
@@ -149,10 +155,10 @@ def shade_truth(n, l, v, model, table, mat, mistake=None):
     u = {"half_texel": lambda: (c + 1) / 2,               # no texel-centre mapping
          "angle_index": lambda: np.arccos(np.clip(c, -1, 1)) / np.pi,
          "no_remap": lambda: c,                           # the cosine used as u
-         "size_256": lambda: texel_u(c, 256),             # a hard-coded table size
-         "size_1024": lambda: texel_u(c, 1024),
-         }.get(mistake, lambda: texel_u(c, size))()
-    spec = lookup_u(table, u) * (mistake != "no_specular")
+         "size_256": lambda: _texel_u(c, 256),            # a hard-coded table size
+         "size_1024": lambda: _texel_u(c, 1024),
+         }.get(mistake, lambda: _texel_u(c, size))()
+    spec = _lookup_u(table, u) * (mistake != "no_specular")
     if mistake == "double_exponent":
         spec = spec ** float(mat["exponent"])
     if mistake == "spec_times_nl":
@@ -217,7 +223,3 @@ SHADER_MISTAKES.update({
     f"one_channel:{key}:{i}": f"u_{key} is a colour, but yours uses one of its channels "
                               f"(.{'rgb'[i]}) for all three: use the whole vec3."
     for key in ("ambient", "diffuse", "specular", "light_color") for i in range(3)})
-
-
-def shader_hint(name, size) -> str:
-    return SHADER_MISTAKES[name].format(size=size)

@@ -22,6 +22,11 @@ T1_PROBE = (0.27, 1.33, 77)
 T2_PROBE = (0.42, 61)
 
 
+def grid(size):
+    """The cosines a table of ``size`` entries is for, per axis: c_i = i/(size − 1)."""
+    return np.linspace(0.0, 1.0, size)
+
+
 def probe_inputs(lights=PROBE_LIGHTS):
     """Deterministic test inputs for the given lights (rows split evenly among them): normals,
     their lengths 0.6–1.4 (texcoords and the shader get unnormalised normals), and a view

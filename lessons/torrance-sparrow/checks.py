@@ -11,15 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from playground.checking.answers import model as model_of
 from playground.checking.diagnosis import name_mistake
 from playground.checking.submission import Check, StudentError, messages, numeric_check
 from playground.engine import render as rnd
 from playground.engine.camera import normalize
-from playground.optics import brdf
 
-from .calls import PROBE_LIGHTS, probe_inputs, table_requests, uses_vertex_coords
+from .calls import PROBE_LIGHTS, grid, probe_inputs, table_requests, uses_vertex_coords
 from .passes import collapse_t1, probe_shade, read_table
-from .truth import (COORD_MISTAKES, SHADER_MISTAKES, coords_truth, grid,
+from .truth import (COORD_MISTAKES, SHADER_MISTAKES, coords_truth,
                     shade_truth, t1_mistakes, t1_truth, t2_mistakes, t2_truth)
 
 # The shader probe, two runs. A: four lights, a view direction per row, square tables of
@@ -53,18 +53,22 @@ def _table_messages(ctx, which, key, args, truth_fn, mistakes) -> list[str]:
         return [f"{what} returned {t.shape[0]} × {t.shape[1]} entries, fewer than the {size} × "
                 f"{size} asked for: return size × size entries; the checker asks for the sizes "
                 "the scenes and its probes need."]
-    truth = truth_fn(t.shape[0])
+    size = t.shape[0]                                   # a finer table is judged as it is
+    truth = truth_fn(size)
     tol = TABLE_RTOL * np.maximum(1.0, np.abs(truth))
     err = np.abs(t - truth) / tol                       # in tolerances, per entry
     if err.max() <= 1:
         return []
     preds = {hint: [np.asarray(p) / tol for p in (pred if isinstance(pred, list) else [pred])]
-             for hint, pred in mistakes(t.shape[0]).items()}
+             for hint, pred in (model_of(mistakes, size) or {}).items()}
     found = name_mistake(t / tol, preds, TABLE_BOUND, err.max())
     if found:
         return [f"{what}: {found[0]}"]
-    i, j = np.unravel_index(int(np.argmax(err)), t.shape)
-    c = grid(t.shape[0])
+    # the worst entry; among those as bad as it (to rounding: a table of zeros is off by exactly
+    # one tolerance wherever T >= 1), the one furthest off in value
+    worst = np.where(err >= err.max() * (1 - 1e-9), np.abs(t - truth), -1.0)
+    i, j = np.unravel_index(int(np.argmax(worst)), t.shape)
+    c = grid(size)
     return [f"{what}: entry [{i}, {j}] (c = {c[i]:.4f}, {c[j]:.4f}) is {t[i, j]:.6g}, expected "
             f"{truth[i, j]:.6g} ({int((err > 1).sum())} of {err.size} entries are off)."]
 
@@ -111,7 +115,7 @@ def probe_runs():
     vb = np.tile(PROBE_B_VIEW, (len(n), 1))
     n[4:8] = normalize(PROBE_B_LIGHT + PROBE_B_VIEW)                     # at the peak
     n[8:18] = normalize(PROBE_B_LIGHT + PROBE_B_VIEW + 0.05 * n[8:18])   # near it
-    ct = float(np.dot(brdf.half_vector(PROBE_B_LIGHT, PROBE_B_VIEW), PROBE_B_LIGHT))
+    ct = float(np.dot(normalize(PROBE_B_LIGHT + PROBE_B_VIEW), PROBE_B_LIGHT))
     na, nb = PROBE_B_SIZES
     runs.append(("one light, T1 1 × %d (one row), T2 %d × %d" % (na, nb, nb), n * scale, lb, vb,
                  collapse_t1(t1_truth(PROBE_M, PROBE_ETA, na), ct), t2_truth(PROBE_M, nb)))

@@ -8,9 +8,9 @@ from typing import Annotated, Literal
 
 import numpy as np
 
-from playground.optics import brdf
 from playground.engine import render as rnd
 from playground.engine import schema
+from playground.engine.camera import normalize
 from playground.checking.submission import StudentError
 from playground.engine.passes import (ADD, DOUBLE, MULTIPLY, Pass, Pipeline, Sampler, Source,
                                       Target, Texture, run)
@@ -59,7 +59,7 @@ def constant_cos_theta(s) -> float | None:
     if not s.camera.orthographic:
         return None
     l, v = s.lights[0].direction, s.camera.view_dir()
-    return float(np.dot(brdf.half_vector(l, v), l))
+    return float(np.dot(normalize(np.add(l, v)), l))
 
 
 def collapse_t1(t1, cos_theta):

@@ -10,26 +10,30 @@ from __future__ import annotations
 
 import numpy as np
 
+from playground.checking.answers import recorded
 from playground.checking.diagnosis import combine_material
 from playground.engine.camera import normalize
 from playground.optics import brdf
 
+from .calls import grid
+
 
 # ---- float64 truth -----------------------------------------------------------------------------
-def grid(size):
-    return np.linspace(0.0, 1.0, size)
 
 
+@recorded
 def t1_truth(m, eta, size):
     c = grid(size)
     return brdf.t1(c[:, None], c[None, :], m, eta)
 
 
+@recorded
 def t2_truth(m, size):
     c = grid(size)
     return brdf.t2(c[:, None], c[None, :], m)
 
 
+@recorded
 def coords_truth(n, l, v, mistake=None):
     """(cos θ, cos δ, cos α, cos β) per row; the mistakes the texcoords check can name."""
     n = np.asarray(n, dtype=np.float64)
@@ -83,13 +87,13 @@ COORD_MISTAKES = {
 }
 
 
-def table_uv(c, size):
+def _table_uv(c, size):
     """The texture coordinate that puts cosine c on its texel's centre along an axis of
     ``size`` texels (texel i is exact at c_i = i/(size − 1))."""
     return (np.asarray(c) * (size - 1) + 0.5) / size
 
 
-def lookup_uv(table, s, t):
+def _lookup_uv(table, s, t):
     """GL_LINEAR + GL_CLAMP_TO_EDGE at texture coordinates (s, t) on a table whose texel (i, j)
     is centred at ((i + 0.5)/W, (j + 0.5)/H); a table one texel wide is constant along s."""
     w, h = table.shape
@@ -102,16 +106,17 @@ def lookup_uv(table, s, t):
             + (table[x0, y1] * (1 - fx) + table[x1, y1] * fx) * fy)
 
 
-def lookup2(table, c1, c2):
+def _lookup2(table, c1, c2):
     """The table at cosines (c1, c2), looked up as the lesson asks (texel centres)."""
     w, h = table.shape
-    return lookup_uv(table, table_uv(c1, w), table_uv(c2, h))
+    return _lookup_uv(table, _table_uv(c1, w), _table_uv(c2, h))
 
 
 # hard-coded table sizes a shader may assume, and the size mix-ups between the two tables
 _FIXED = {"size_128": 128, "size_256": 256, "size_1024": 1024}
 
 
+@recorded
 def shade_truth(n, l, v, t1, t2, mat, mistake=None):
     """L = k_a + L_i (k_d max(cos α, 0) + k_s T1 T2) with the tables looked up as GL does; with
     ``mistake``, what a shader with that mistake returns (the names of SHADER_MISTAKES)."""
@@ -124,7 +129,7 @@ def shade_truth(n, l, v, t1, t2, mat, mistake=None):
     (a1, b1), (a2, b2) = sizes.get(mistake, ((w1, h1), (w2, h2)))
     if mistake in _FIXED:
         a1 = b1 = a2 = b2 = _FIXED[mistake]
-    uv = lambda c, size: table_uv(c, size)               # noqa: E731
+    uv = lambda c, size: _table_uv(c, size)               # noqa: E731
     if mistake == "half_texel":                          # u = c, no texel-centre mapping
         uv = lambda c, size: c                           # noqa: E731
     s1, u1 = uv(ct, a1), uv(cd, b1)
@@ -134,7 +139,7 @@ def shade_truth(n, l, v, t1, t2, mat, mistake=None):
         s1, u1 = uv(cd, a1), uv(ct, b1)
     if mistake in ("lookup_transposed", "t2_lookup_swapped"):
         s2, u2 = uv(cb, a2), uv(ca, b2)
-    spec = lookup_uv(t1, s1, u1) * lookup_uv(t2, s2, u2)
+    spec = _lookup_uv(t1, s1, u1) * _lookup_uv(t2, s2, u2)
     spec = np.where((ca > 0) & (cb > 0), spec, 0.0) * (mistake != "no_specular")
     spec = spec * {"spec_times_pi": np.pi, "spec_over_pi": 1 / np.pi}.get(mistake, 1.0)
     if mistake == "spec_times_ca":
@@ -223,6 +228,7 @@ def _grids(size):
     ]
 
 
+@recorded
 def t1_mistakes(m, eta):
     def models(size):
         c = grid(size)
@@ -253,6 +259,7 @@ def t1_mistakes(m, eta):
     return models
 
 
+@recorded
 def t2_mistakes(m):
     def models(size):
         c = grid(size)

@@ -4,7 +4,7 @@ Two profiles, both built from absence rather than permissions — what is not bo
 sandbox does not exist there:
 
 * ``student``: the student's Python. Sees the interpreter and its libraries, the engine part of
-  this package and the few optics modules a lesson's inputs are made with, the lesson's
+  this package and the optics module a lesson's inputs are made with (environments), the lesson's
   ``calls.py`` and scene files, and a copy of the student's own files. Nothing of truth
   (``brdf``, ``mapbuild``, the lessons' ``truth.py``/``checks.py``), references, solutions,
   other students, results or ``.git``.
@@ -30,11 +30,11 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1]          # .../playground
 # What the student's sandbox gets of this package: the engine (scene set-up, meshes, cameras),
-# the child itself, and the optics modules that lessons' inputs are made with (directions and
-# environments) — never brdf or mapbuild, the truth of the lessons' tables and maps.
+# the child itself, and the optics module that lessons' inputs are made with (environments) —
+# never brdf, envmap or mapbuild, the truth of the lessons' tables, lookups and maps.
 STUDENT_PACKAGE = ["__init__.py", "engine", "checking/__init__.py", "checking/child.py",
                    "checking/frames.py",
-                   "optics/__init__.py", "optics/envmap.py", "optics/environment.py"]
+                   "optics/__init__.py", "optics/environment.py"]
 # Environment variables that cross into a sandbox (values from this process), besides the
 # ones the profiles set themselves: the GL driver's and the BLAS's knobs, never anything else.
 PASS_ENV = ("EGL", "__EGL", "MESA", "LIBGL", "GALLIUM", "LP_", "__GLX", "VK_", "NVIDIA",

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..engine import gpu
 from . import lessons, references, sandbox
+from .answers import AnswerMissing
 from .compare import attach_flip, compare
 from ..engine.passes import ShaderError
 from .submission import Check, Context, StudentError, check_files
@@ -74,7 +75,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
         from ..engine import render as render_mod
         gpu.context()
         early_checks = lesson.hook("early_checks")
-        early = early_checks(ctx) if early_checks else []
+        early = _unless_unrecorded(early_checks, ctx) if early_checks else []
     finally:
         run = handle.wait() if handle else sandbox.StudentRun()   # never leave it running
     missing_py = [f for f in lesson.student_files if f.endswith(".py") and f in missing]
@@ -83,7 +84,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
         run.fatal = (f"not checked: {', '.join(missing_py)} "
                      f"{'is' if len(missing_py) == 1 else 'are'} missing (see the files check).")
     ctx.run = run
-    checks += lesson.hook("numeric_checks")(ctx) + early
+    checks += _unless_unrecorded(lesson.hook("numeric_checks"), ctx) + early
     for sc in scenes:
         # the n·l / n·v buffer only serves the diagnosis of a failing image: made on demand
         aux = (lambda sc=sc: render_mod.aux_buffer(sc))
@@ -91,6 +92,16 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
                                    with_flip, pictures))
     return Verdict(lesson.id, str(submission), checks, seconds=time.perf_counter() - t0,
                    renderer=gpu.info(), log=run.log)
+
+
+def _unless_unrecorded(hook, ctx) -> list[Check]:
+    """A lesson's checks; in a student pack whose recorded answers lack an input the lesson
+    fixes (a pack exported before its lesson changed), one line saying so instead of a
+    traceback. Per-call gaps (a larger table than asked for) are warned about in the check."""
+    try:
+        return hook(ctx)
+    except AnswerMissing as exc:
+        return [Check("numeric", "numeric", "fail", 0.0, [str(exc)])]
 
 
 def _image_check(lesson, sc, ctx, ref, aux, out_dir, with_flip, pictures="all") -> Check:

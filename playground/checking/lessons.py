@@ -79,6 +79,11 @@ class Lesson:
         tol.update(self.tolerance.get(scene_name, {}))
         return tol
 
+    @property
+    def package(self) -> str:
+        """The name the lesson's folder is imported under (see :meth:`module`)."""
+        return "playground_lesson_" + "".join(c if c.isalnum() else "_" for c in self.id)
+
     def module(self, stem: str):
         """One of the lesson's Python files (see :data:`ROLES`), loaded once per process as
         ``playground_lesson_<id>.<stem>``: the folder is a package of its own, so the files import
@@ -86,7 +91,7 @@ class Lesson:
         exist."""
         if not (self.path / f"{stem}.py").is_file():
             return None
-        package = "playground_lesson_" + "".join(c if c.isalnum() else "_" for c in self.id)
+        package = self.package
         if package not in sys.modules:
             pkg = types.ModuleType(package, f"lesson {self.id}")
             pkg.__path__ = [str(self.path)]

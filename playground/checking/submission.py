@@ -13,10 +13,17 @@ import numpy as np
 
 from ..engine.passes import ShaderError, Source
 from . import sandbox
+from .answers import AnswerMissing
 
 
 class StudentError(ValueError):
     """Something the student must fix; the message is shown as is."""
+
+
+class Unchecked(str):
+    """A message that a part could not be checked here: the student pack holds recorded answers
+    for the inputs the lesson asks about (answers.AnswerMissing), not for all. The check warns
+    (it passes, flagged); the grader, which computes the truth, decides."""
 
 
 @dataclass
@@ -50,6 +57,8 @@ def messages(fn, *args, shader: str | None = None) -> list[str]:
         return list(fn(*args))
     except StudentError as exc:
         return [str(exc)]
+    except AnswerMissing as exc:
+        return [Unchecked(exc)]
     except ShaderError as exc:
         if shader is None:
             raise
@@ -60,7 +69,9 @@ def numeric_check(name: str, msgs: list[str], points, kind: str = "numeric") -> 
     """Pass when there is nothing to say; repeated messages are shown once, in order, and
     messages that say the same of several calls (``"t1_table(0.1, 1024): <the same>"``) once,
     naming the other calls."""
-    return Check(name, kind, "fail" if msgs else "pass", float(points), group_messages(msgs))
+    status = "fail" if any(not isinstance(m, Unchecked) for m in msgs) else \
+        "warn" if msgs else "pass"
+    return Check(name, kind, status, float(points), group_messages(msgs))
 
 
 _CALL = re.compile(r"^(\w+\([^()]*\)): (.+)$", re.S)

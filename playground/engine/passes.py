@@ -180,13 +180,15 @@ class Texture:
 
 
 class CubeTexture:
-    """A cube map from six faces (6, res, res[, C]) in :mod:`playground.optics.envmap`'s cube layout
+    """A cube map from six faces (6, res, res[, C]) in the README's cube layout
     (faces +X, −X, +Y, −Y, +Z, −Z; row i of a face is t = (i + ½)/res, uploaded as it is).
     ``precision`` as for :class:`Texture`."""
 
     def __init__(self, faces, precision: str = "float32"):
-        from ..optics.envmap import cube_faces
-        a = cube_faces(faces)
+        a = np.asarray(faces, dtype=np.float32)
+        a = a[..., None] if a.ndim == 3 else a
+        if a.ndim != 4 or a.shape[0] != 6 or a.shape[1] != a.shape[2] or not 1 <= a.shape[3] <= 4:
+            raise ValueError(f"cube faces must be (6, res, res[, 1..4]), got shape {np.shape(faces)}")
         data = _texels(a, precision)
         self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes
         self.gl = gpu.context().texture_cube((a.shape[2], a.shape[1]), a.shape[3], data.tobytes(),

@@ -4,7 +4,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from ..checking import lessons
+from ..checking import answers, lessons, recording
 
 REPO = lessons.REPO
 # Everything a student needs to install the playground and check their work; tests/ is left out
@@ -52,6 +52,12 @@ This pack has no solutions, so `playground check-all`, `refs`, `figures`, `mutan
 """
 
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
+# The truth stays behind: the optics modules that compute the lessons' tables, lookups and maps
+# (the pack keeps environment.py, the lessons' inputs), and each lesson's truth.py, replaced by a
+# stub that replays the recorded answers (checking/answers.py); bench.py and figures.py need the
+# solutions and the truth, so they stay behind too.
+TRUTH = ["playground/optics/brdf.py", "playground/optics/envmap.py", "playground/optics/mapbuild.py"]
+LESSON_LEFT_OUT = ("solution", "__pycache__", "*.pyc", "truth.py", "bench.py", "figures.py")
 
 
 class ExportError(ValueError):
@@ -74,8 +80,12 @@ def export_student(dest: Path, lesson_ids=None) -> Path:
     for lesson in lessons.all_lessons():
         if lesson_ids and lesson.id not in lesson_ids:
             continue
-        shutil.copytree(lesson.path, dest / "lessons" / lesson.path.name,
-                        ignore=shutil.ignore_patterns("solution", "__pycache__", "*.pyc"))
+        mine = dest / "lessons" / lesson.path.name
+        shutil.copytree(lesson.path, mine, ignore=shutil.ignore_patterns(*LESSON_LEFT_OUT))
+        (mine / "truth.py").write_text(answers.stub_source(lesson), encoding="utf-8")
+        recording.record(lesson, mine / "reference" / answers.FILE)
+    for part in TRUTH:
+        (dest / part).unlink(missing_ok=True)
     chosen = [l for l in lessons.all_lessons() if not lesson_ids or l.id in lesson_ids]
     rows = "\n".join(f"| {l.order} | `{l.id}`: {l.title} | {l.meta.get('summary', '')} |"
                      for l in chosen)

@@ -1,6 +1,6 @@
 """Environments: a procedural default defined as a function of direction, and lat-long images.
 
-Directions follow :mod:`playground.optics.envmap` (y up, pointing away from the surface, towards what is
+Directions follow the README's conventions (y up, pointing away from the surface, towards what is
 seen); radiance is linear RGB, float64 from the functions here.
 
 The default environment is built to make mistakes visible, not to look real: an 8 × 16 checker in
@@ -16,7 +16,55 @@ from pathlib import Path
 
 import numpy as np
 
-from . import envmap
+_TOL = 1e-9            # how far outside its domain an inverse accepts (s, t) before it raises
+
+
+def directions(r) -> np.ndarray:
+    """``r`` as float64 unit vectors (..., 3); ValueError for a wrong shape, NaN/Inf or zero."""
+    a = np.asarray(r, dtype=np.float64)
+    if a.ndim == 0 or a.shape[-1] != 3:
+        raise ValueError(f"directions must be an array of shape (..., 3), got shape {a.shape}")
+    bad = ~np.isfinite(a).all(axis=-1)
+    if bad.any():
+        raise ValueError(f"{int(bad.sum())} direction(s) contain NaN or Inf, the first at index "
+                         f"{tuple(int(i) for i in np.argwhere(bad)[0])}; an environment map has "
+                         "no texel for them. Check the normals and view vectors they came from.")
+    big = np.max(np.abs(a), axis=-1, keepdims=True)   # scale first: |r| may over- or underflow
+    if (big == 0).any():
+        raise ValueError(f"{int((big == 0).sum())} direction(s) are the zero vector, the first at "
+                         f"index {tuple(int(i) for i in np.argwhere(big[..., 0] == 0)[0])}; a zero "
+                         "normal or a reflection of v = −n gives no direction to look up.")
+    a = a / big
+    return a / np.linalg.norm(a, axis=-1, keepdims=True)
+
+
+def _st(s, t, who):
+    s, t = np.broadcast_arrays(np.asarray(s, dtype=np.float64), np.asarray(t, dtype=np.float64))
+    if not (np.isfinite(s).all() and np.isfinite(t).all()):
+        raise ValueError(f"{who}: texture coordinates contain NaN or Inf")
+    return s, t
+
+
+def latlong_coords(r):
+    """(u, v) of an equirectangular (lat-long) map, image coordinates: u = ½ + atan2(r_x, −r_z)/(2π)
+    in [0, 1), so the image centre is −z (the camera's default view), +x is to its right (u = ¾)
+    and the seam u = 0 ≡ 1 is +z, behind the viewer; v = θ/π with θ the angle from +y, so v = 0 is
+    the top row (+y) and v = 1 the bottom (−y). As a GL texture (top row first) t = 1 − v.
+    At the poles (r_x = r_z = 0) u is undefined and returned as ½.
+    """
+    r = directions(r)
+    rxz = np.hypot(r[..., 0], r[..., 2])
+    u = np.where(rxz > 0, (0.5 + np.arctan2(r[..., 0], -r[..., 2]) / (2 * np.pi)) % 1.0, 0.5)
+    return u, np.arctan2(rxz, r[..., 1]) / np.pi        # atan2, not acos: exact near the poles
+
+
+def latlong_dir(u, v):
+    """The unit direction of lat-long (u, v); u is periodic (any finite value), v in [0, 1]."""
+    u, v = _st(u, v, "latlong_dir")
+    if (v < -_TOL).any() or (v > 1 + _TOL).any():
+        raise ValueError(f"latlong_dir: v must lie in [0, 1], got [{v.min():.6g}, {v.max():.6g}]")
+    theta, phi = np.pi * np.clip(v, 0.0, 1.0), 2 * np.pi * (u - 0.5)
+    return np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], -1)
 
 SUN_DIRECTION = np.array([np.sin(np.radians(30)) * np.cos(np.radians(35)), np.sin(np.radians(35)),
                           -np.cos(np.radians(30)) * np.cos(np.radians(35))])
@@ -50,13 +98,13 @@ def default_environment(dirs) -> np.ndarray:
     Everything is strictly positive and finite; the sun (radiance :data:`SUN_RADIANCE`, a disk of
     :data:`SUN_RADIUS_DEG` around :data:`SUN_DIRECTION`) is the only value above about 2.
     """
-    d = envmap.directions(dirs)
+    d = directions(dirs)
     y = d[..., 1]
     sky = SKY_HORIZON + (SKY_ZENITH - SKY_HORIZON) * np.sqrt(np.clip(y, 0.0, 1.0))[..., None]
     ground = GROUND * (0.8 + 0.2 * np.clip(-y, 0.0, 1.0))[..., None]    # lighter towards the nadir
     base = np.where((y >= 0.0)[..., None], sky, ground)
 
-    u, v = envmap.latlong_coords(d)
+    u, v = latlong_coords(d)
     n_lat, n_lon = CELLS
     # longitude cells are offset by half a cell, so that no grid line lies on a map's own seam:
     # the paraboloid rim (r_z = 0 is longitude ±90°), the cube's side edges (±45°, ±135°), −z
@@ -93,7 +141,7 @@ def _where(mask, limit=5):
 def latlong_image(img, path) -> np.ndarray:
     """An image read from ``path`` (H, W, C) as a lat-long (equirectangular, 2:1) environment:
     float32 (H, W, 3) linear radiance, top row first (row 0 is +y, see
-    :func:`playground.optics.envmap.latlong_coords`). ``path`` only names the file in messages.
+    :func:`latlong_coords`). ``path`` only names the file in messages.
 
     Raises :class:`EnvironmentMapError` for a wrong aspect ratio, a wrong channel count, NaN/Inf texels or
     clearly negative radiance, each with how many texels and where.
@@ -149,7 +197,7 @@ def sample_latlong(image, dirs) -> np.ndarray:
     if img.ndim != 3:
         raise ValueError(f"a lat-long image must be (H, W[, C]), got shape {np.shape(image)}")
     h, w = img.shape[:2]
-    u, v = envmap.latlong_coords(dirs)
+    u, v = latlong_coords(dirs)
     x = u * w - 0.5                              # texel centres at (j + ½)/W
     y = np.clip(v * h - 0.5, 0.0, h - 1.0)
     x0, y0 = np.floor(x), np.floor(y)

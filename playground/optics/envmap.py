@@ -33,8 +33,11 @@ from __future__ import annotations
 
 import numpy as np
 
+# directions, lat-long coordinates and the inverses' tolerance live with the environments (the
+# student pack holds those, but no map truth)
+from .environment import _TOL, _st, directions, latlong_coords, latlong_dir  # noqa: F401
+
 KINDS = ("sphere", "cube", "paraboloid", "latlong")
-_TOL = 1e-9            # how far outside its domain an inverse accepts (s, t) before it raises
 
 # Cube faces +X, −X, +Y, −Y, +Z, −Z (the OpenGL spec's table): r = ma·_MA + sc·_SC + tc·_TC for a
 # point on the unit cube, and sc = r·_SC, tc = r·_TC, since the three rows are orthonormal.
@@ -44,32 +47,6 @@ _TC = np.array([[0, -1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1], [0, -1, 0], [0, -
 
 
 # --- inputs ------------------------------------------------------------------------------------
-
-def directions(r) -> np.ndarray:
-    """``r`` as float64 unit vectors (..., 3); ValueError for a wrong shape, NaN/Inf or zero."""
-    a = np.asarray(r, dtype=np.float64)
-    if a.ndim == 0 or a.shape[-1] != 3:
-        raise ValueError(f"directions must be an array of shape (..., 3), got shape {a.shape}")
-    bad = ~np.isfinite(a).all(axis=-1)
-    if bad.any():
-        raise ValueError(f"{int(bad.sum())} direction(s) contain NaN or Inf, the first at index "
-                         f"{tuple(int(i) for i in np.argwhere(bad)[0])}; an environment map has "
-                         "no texel for them. Check the normals and view vectors they came from.")
-    big = np.max(np.abs(a), axis=-1, keepdims=True)   # scale first: |r| may over- or underflow
-    if (big == 0).any():
-        raise ValueError(f"{int((big == 0).sum())} direction(s) are the zero vector, the first at "
-                         f"index {tuple(int(i) for i in np.argwhere(big[..., 0] == 0)[0])}; a zero "
-                         "normal or a reflection of v = −n gives no direction to look up.")
-    a = a / big
-    return a / np.linalg.norm(a, axis=-1, keepdims=True)
-
-
-def _st(s, t, who):
-    s, t = np.broadcast_arrays(np.asarray(s, dtype=np.float64), np.asarray(t, dtype=np.float64))
-    if not (np.isfinite(s).all() and np.isfinite(t).all()):
-        raise ValueError(f"{who}: texture coordinates contain NaN or Inf")
-    return s, t
-
 
 def _unit_square(s, t, who):
     s, t = _st(s, t, who)
@@ -235,28 +212,6 @@ def paraboloid_dir(half, s, t):
     x, y = _disk(s, t, "paraboloid_dir")
     half, x, y = np.broadcast_arrays(_index(half, 2, "paraboloid_dir"), x, y)
     return _paraboloid_dir(half, x, y)
-
-
-def latlong_coords(r):
-    """(u, v) of an equirectangular (lat-long) map, image coordinates: u = ½ + atan2(r_x, −r_z)/(2π)
-    in [0, 1), so the image centre is −z (the camera's default view), +x is to its right (u = ¾)
-    and the seam u = 0 ≡ 1 is +z, behind the viewer; v = θ/π with θ the angle from +y, so v = 0 is
-    the top row (+y) and v = 1 the bottom (−y). As a GL texture (top row first) t = 1 − v.
-    At the poles (r_x = r_z = 0) u is undefined and returned as ½.
-    """
-    r = directions(r)
-    rxz = np.hypot(r[..., 0], r[..., 2])
-    u = np.where(rxz > 0, (0.5 + np.arctan2(r[..., 0], -r[..., 2]) / (2 * np.pi)) % 1.0, 0.5)
-    return u, np.arctan2(rxz, r[..., 1]) / np.pi        # atan2, not acos: exact near the poles
-
-
-def latlong_dir(u, v):
-    """The unit direction of lat-long (u, v); u is periodic (any finite value), v in [0, 1]."""
-    u, v = _st(u, v, "latlong_dir")
-    if (v < -_TOL).any() or (v > 1 + _TOL).any():
-        raise ValueError(f"latlong_dir: v must lie in [0, 1], got [{v.min():.6g}, {v.max():.6g}]")
-    theta, phi = np.pi * np.clip(v, 0.0, 1.0), 2 * np.pi * (u - 0.5)
-    return np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], -1)
 
 
 # --- texel grids ---------------------------------------------------------------------------------
