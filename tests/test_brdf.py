@@ -253,3 +253,23 @@ def test_vcavity_g_is_cook_torrances():
     rng = np.random.default_rng(5)
     g = brdf.vcavity_g(np.tile(n, (1000, 1)), rng.normal(size=(1000, 3)), rng.normal(size=(1000, 3)))
     assert ((g >= 0) & (g <= 1)).all()
+
+
+def test_t1_resolution_follows_the_lobe_width():
+    """The study behind the lesson's resolution table (bench.resolution): on the 1999 uniform
+    cos δ axis, linear interpolation errs by about h²/8 · |D''| with D ≈ D(1) exp(−2(1 − c)/m²)
+    near the peak, i.e. h²/(2 m⁴) of the peak, so a budget e needs N ≈ 1/(m² √(2e)) entries; an
+    axis in x = tan δ / m, where D is a Gaussian times a slowly varying factor, needs the same
+    few entries at every m."""
+    from playground.checking import lessons
+    bench = lessons.get("torrance-sparrow").module("bench")
+    for m in (0.05, 0.1):
+        n = bench.entries_for(m, "uniform cos δ (1999)", 0.01)
+        assert 0.75 < n * m * m * np.sqrt(2 * 0.01) < 1.1, (m, n)
+        assert bench.table_error(m, "uniform cos δ (1999)", n) <= 0.01 < \
+            bench.table_error(m, "uniform cos δ (1999)", n - 1)
+    adaptive = [bench.entries_for(m, "x = tan δ / m", 0.01) for m in (0.05, 0.1, 0.3, 0.5)]
+    assert max(adaptive) <= 24 and max(adaptive) - min(adaptive) <= 6, adaptive
+    # the three axes agree on what they tabulate: every one is exact at its own samples
+    for axis, (to_c, _) in bench.AXES.items():
+        assert bench.table_error(0.3, axis, 4097) < 1e-5, axis

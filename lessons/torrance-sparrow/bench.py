@@ -273,12 +273,71 @@ def shadowing(out: Path, samples: int = 200_000) -> list[dict]:
     return rows
 
 
+# T1's cos δ axis: how a table of N entries spaces its samples. u in [0, 1] is the texture
+# coordinate (linear interpolation between entries at u_i = i/(N − 1)); each maps u to cos δ and
+# back (the lookup's coordinate from cos δ, per pixel).
+X_MAX = 4.0                                     # x = tan δ / m: D ∝ exp(−x²), e^−16 at the end
+AXES = {
+    "uniform cos δ (1999)": (lambda u, m: u, lambda c, m: c),
+    "uniform δ": (lambda u, m: np.cos((1 - u) * np.pi / 2),
+                  lambda c, m: 1 - np.arccos(np.clip(c, 0, 1)) / (np.pi / 2)),
+    "x = tan δ / m": (lambda u, m: 1 / np.sqrt(1 + (m * X_MAX * (1 - u)) ** 2),
+                      lambda c, m: 1 - np.minimum(np.sqrt(np.maximum(1 - c * c, 0)) /
+                                                  np.maximum(c, 1e-300) / (m * X_MAX), 1.0)),
+}
+LOBE = 1e-4                                     # the lobe: where D > LOBE · D(1)
+
+
+def table_error(m, axis, n, points=20_001) -> float:
+    """The largest error of D looked up in an n-entry table on ``axis`` (linear interpolation),
+    relative to D's peak, over the lobe (float64)."""
+    to_c, to_u = AXES[axis]
+    d_max = float(brdf.beckmann(1.0, m))
+    # the lobe's edge: tan²δ = m² ln(1/LOBE) (cos⁴δ aside), sampled finely in δ
+    delta = np.linspace(0.0, np.arctan(m * np.sqrt(np.log(1 / LOBE))) * 1.05, points)
+    c = np.cos(delta)
+    table = brdf.beckmann(to_c(np.linspace(0.0, 1.0, n), m), m)
+    got = np.interp(to_u(c, m) * (n - 1), np.arange(n), table)
+    return float(np.abs(got - brdf.beckmann(c, m)).max() / d_max)
+
+
+def entries_for(m, axis, budget, limit=1 << 17) -> int:
+    """The fewest entries whose table_error is within ``budget`` (bisection; the error falls
+    with n, up to small wiggles the final check catches)."""
+    lo, hi = 2, 2
+    while table_error(m, axis, hi) > budget:
+        lo, hi = hi, hi * 2
+        if hi > limit:
+            return -1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if table_error(m, axis, mid) <= budget else (mid, hi)
+    return hi
+
+
+def resolution(out: Path, roughness=(0.05, 0.1, 0.2, 0.3, 0.5), budgets=(0.01, 0.001)) -> list:
+    """T1's resolution along cos δ: the entries each axis needs per m for a stated error (of D
+    relative to its peak, over the lobe), and the 1999 256-entry table's error."""
+    rows = [{"m": m, "axis": axis, "error_at_256": table_error(m, axis, 256),
+             **{f"entries_{b:g}": entries_for(m, axis, b) for b in budgets}}
+            for m in roughness for axis in AXES]
+    head = " | ".join(f"entries for {100 * b:g} %" for b in budgets)
+    lines = [f"| m | cos δ axis | error at 256 entries | {head} |",
+             "|---|---|---|" + "---|" * len(budgets)]
+    lines += [f"| {r['m']:g} | {r['axis']} | {100 * r['error_at_256']:.3g} % | " +
+              " | ".join(str(r[f"entries_{b:g}"]) for b in budgets) + " |" for r in rows]
+    (out / "ts_resolution.md").write_text("\n".join(lines) + "\n")
+    return rows
+
+
 def main(out: Path, quick: bool = False, figures: bool = False) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows = speed_error(out, quick)
     sing = singularity(out)
     shadowing(out, 20_000 if quick else 200_000)
+    resolution(out)
     print((out / "ts_shadowing.md").read_text())
+    print((out / "ts_resolution.md").read_text())
     print((out / "ts_speed_error.md").read_text())
     best = [r for r in rows if r.get("pareto")]
     print("Pareto-best:", ", ".join(f"{r['path']} {r['precision']} {r['size'] or ''}".strip()
@@ -293,6 +352,6 @@ def main(out: Path, quick: bool = False, figures: bool = False) -> int:
     if figures:
         for name in ("ts_speed_error.png", "ts_speed_error.md", "ts_singularity.png"):
             shutil.copy(out / name, HERE / "figures" / name)
-    print(f"wrote {out}/ts_speed_error.{{csv,md,png}}, ts_singularity.{{csv,png}} and "
-          "ts_shadowing.md")
+    print(f"wrote {out}/ts_speed_error.{{csv,md,png}}, ts_singularity.{{csv,png}}, "
+          "ts_shadowing.md and ts_resolution.md")
     return 0
