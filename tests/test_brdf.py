@@ -273,3 +273,19 @@ def test_t1_resolution_follows_the_lobe_width():
     # the three axes agree on what they tabulate: every one is exact at its own samples
     for axis, (to_c, _) in bench.AXES.items():
         assert bench.table_error(0.3, axis, 4097) < 1e-5, axis
+
+
+def test_a_scene_sized_by_its_error_budget_gets_enough_entries_and_not_many_more():
+    """[table] error = e sizes a scene's tables for its m (calls.entries_for_error, the closed
+    form above): the measured error of that many entries is within e, and the count is at most
+    twice the fewest that would do."""
+    from playground.checking import lessons
+    lesson = lessons.get("torrance-sparrow")
+    bench, calls = lesson.module("bench"), lesson.module("calls")
+    for m in (0.05, 0.1, 0.2, 0.3, 0.5):
+        for e in (0.01, 0.005, 0.001):
+            n = calls.entries_for_error(m, e)
+            assert bench.table_error(m, "uniform cos δ (1999)", n) <= e, (m, e, n)
+            assert n <= 2 * bench.entries_for(m, "uniform cos δ (1999)", e), (m, e, n)
+    sc = lesson.scene("torus_m010")
+    assert calls.table_size(sc) == calls.entries_for_error(0.1, sc.table["error"]) == 1001

@@ -19,9 +19,11 @@ spec = importlib.util.spec_from_file_location("mitsuba_refs", REPO / "tools" / "
 TOOL = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(TOOL)
 META = json.loads((TOOL.OUT / "meta.json").read_text())
+TS = sorted(n for n, about in META["scenes"].items() if about["lesson"] == "torrance-sparrow")
+MIRRORS = sorted(n for n, about in META["scenes"].items() if about["lesson"] == "envmaps")
 
 
-@pytest.fixture(scope="module", params=sorted(META["scenes"]))
+@pytest.fixture(scope="module", params=TS)
 def compared(request):
     return request.param, TOOL.compare(request.param)
 
@@ -52,8 +54,28 @@ def test_the_lessons_tables_match_mitsuba_with_exact_g(compared):
 def test_the_sphere_mesh_costs_what_the_readme_says():
     """The 96 × 48 sphere's interpolated normals against Mitsuba's exact sphere (both Mitsuba):
     measurable, and within the README's statement (under 0.3 % mean, 2 % at most)."""
-    spheres = [n for n in META["scenes"] if (TOOL.OUT / f"{n}.analytic.diffuse.exr").is_file()]
+    spheres = [n for n in TS if (TOOL.OUT / f"{n}.analytic.diffuse.exr").is_file()]
     assert spheres
     for name in spheres:
-        rel = TOOL.compare(name)["tessellation"]
+        c = TOOL.compare(name)
+        rel = c["tessellation"]
         assert 1e-4 < rel.mean() < 3e-3 and rel.max() < 0.02, (name, rel.mean(), rel.max())
+        # with [mesh] normals = "exact" the lesson's render meets Mitsuba's exact sphere as
+        # closely as its mesh render meets Mitsuba's mesh: the tessellation is gone
+        exact = c["gl_exact_g_exact_normals"]
+        assert exact.mean() < rel.mean() / 2 and exact.max() < 5e-3, (name, exact.mean())
+
+
+@pytest.mark.parametrize("name", MIRRORS)
+def test_a_mirror_in_an_environment_matches_mitsuba(name):
+    """A mirror sphere in the probes' environment, given to Mitsuba as a lat-long image in its
+    own convention (u = atan2(x, −z)/2π, rows pole to pole): the project's exact mirror image
+    within 0.05 % mean (the EXR's half floats), the lesson's render through a 512² cube map
+    within 0.1 % mean, through the scene's own 48² map within 0.5 % mean — so the
+    environment conventions agree, orientation and all."""
+    c = TOOL.compare(name)
+    assert c["coverage_same"]
+    for what, mean, most in (("exact_mirror", 5e-4, 2e-3), ("gl_cube_512", 1e-3, 1e-2),
+                             ("gl_scene_map", 5e-3, 0.1)):
+        rel = c[what]
+        assert rel.size > 5000 and rel.mean() < mean and rel.max() < most, (what, rel.mean(), rel.max())

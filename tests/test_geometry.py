@@ -117,3 +117,44 @@ def test_mesh_file_through_trimesh(tmp_path):
         geometry.build({"kind": "file", "path": "nope.obj"}, tmp_path)
     with pytest.raises(ValueError, match="kind must be one of"):
         geometry.build({"kind": "teapot"})
+
+
+@pytest.mark.parametrize("projection", ["orthographic", "perspective"])
+def test_exact_sphere_normals_are_the_spheres_own_on_the_pixels_ray(projection):
+    """[mesh] normals = "exact": per pixel, the point where the pixel's ray meets the sphere
+    and its normal p/r (glsl_fixed/surface.glsl), on the same ray as the mesh's point; the
+    mesh's interpolated normals differ from it by up to a degree or two."""
+    import copy
+    from playground.checking import lessons
+    from playground.engine import render
+    sc = copy.deepcopy(lessons.get("torrance-sparrow").scene("sphere_m030_grazing"))
+    if projection == "perspective":
+        sc.camera = {"projection": "perspective", "eye": [0.0, 2.2, 4.0], "fov_y": 40.0}
+    exact = copy.deepcopy(sc)
+    exact.mesh = {**sc.mesh, "normals": "exact"}
+    g0, g1 = render.gbuffer(sc), render.gbuffer(exact)
+    cov = g1["coverage"]
+    assert np.array_equal(cov, g0["coverage"]) and cov.sum() > 1000
+    r = sc.mesh["radius"]
+    p, n = g1["position"][cov], g1["normal"][cov]
+    assert np.abs(np.linalg.norm(p, axis=1) - r).max() < 1e-5
+    assert np.abs(n - p / r).max() < 1e-5
+    s = render.setup(exact)
+    eye = s.camera.eye
+    ray = (np.broadcast_to(s.camera.forward, p.shape) if projection == "orthographic"
+           else g0["position"][cov] - eye)
+    ray = ray / np.linalg.norm(ray, axis=1, keepdims=True)
+    off = p - g0["position"][cov]
+    assert np.abs(off - np.sum(off * ray, 1, keepdims=True) * ray).max() < 1e-5
+    angle = np.degrees(np.arccos(np.clip(np.sum(g0["normal"][cov] * n, 1), -1, 1)))
+    assert 0.3 < angle.max() < 3.0
+
+
+def test_exact_normals_are_for_one_sphere():
+    import copy
+    from playground.checking import lessons
+    from playground.engine import render
+    sc = copy.deepcopy(lessons.get("torrance-sparrow").scene("sphere_m030_grazing"))
+    sc.mesh = {**sc.mesh, "normals": "exact", "instances": [[0, 0, 0], [2, 0, 0]]}
+    with pytest.raises(ValueError, match="is for one sphere"):
+        render.setup(sc)

@@ -31,7 +31,7 @@ def run_check(folder) -> checker.Verdict:
 
 
 def table_sizes() -> set[int]:
-    return {int(LESSON.scene(n).table.get("size", 128)) for n in LESSON.scenes}
+    return {LESSON.module("calls").table_size(LESSON.scene(n)) for n in LESSON.scenes}
 
 
 def test_assumptions():
@@ -62,7 +62,7 @@ def test_table_smaller_than_asked_fails(sub):
     for size in table_sizes() | {LESSON.module("calls").T1_PROBE[2]}:
         assert f"returned 2 × 2 entries, fewer than the {size} × {size} asked for" in msg, size
     for name in LESSON.scenes:
-        size = int(LESSON.scene(name).table["size"])
+        size = LESSON.module("calls").table_size(LESSON.scene(name))
         assert f"fewer than the scene's {size} × {size}" in messages(v, f"image: {name}")
     assert all(passed(v, n) for n in ("t2", "texcoords", "shader"))
 
@@ -74,7 +74,7 @@ def test_non_square_table(sub):
     msg = messages(v, "t2")
     assert "must be square" in msg
     for size in table_sizes():
-        assert f"({size}, {size // 2})" in msg, size
+        assert f"({size}, {(size + 1) // 2})" in msg, size           # t[:, ::2]
     assert all(passed(v, n) for n in ("t1", "texcoords", "shader"))
 
 

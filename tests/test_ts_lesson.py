@@ -48,7 +48,7 @@ WRONG = {
     "shader_diffuse_one_channel": {"shader": "uses one of its channels (.r)"},
     "t2_edge_not_zero": {"t2": "T2 must be 0 where cos β = 0"},
     "g1_k_equals_m": {"t2": "k is m √(2/π), not m"},
-    "t1_size_ignored_256": {"t1": "fewer than the 1024 × 1024 asked for"},
+    "t1_size_ignored_256": {"t1": "fewer than the 1001 × 1001 asked for"},
     "t1_eta_ignored": {"t1": "ignores the eta argument"},
     "texcoords_first_view": {"texcoords": "one view direction for every vertex"},
     "texcoords_clamped": {"texcoords": "clamped to [0, 1]"},
@@ -101,7 +101,8 @@ def test_big_tables_really_ignore_the_size():
         assert mod.t2_table(0.3, size).shape == (2 * size, 2 * size)
     shapes = {tuple(c.figures["render"]["t2_texels"])
               for c in verdict(SUBMISSIONS / "big_tables").checks if c.kind == "image"}
-    sizes = {2 * int(LESSON.scene(n).table.get("size", 128)) for n in LESSON.scenes}
+    calls = LESSON.module("calls")
+    sizes = {2 * calls.table_size(LESSON.scene(n)) for n in LESSON.scenes}
     assert shapes == {(s, s) for s in sizes}         # rendered with the tables as given
 
 
@@ -131,7 +132,7 @@ def test_probes_vary_every_input():
     calls, checks = LESSON.module("calls"), LESSON.module("checks")
     scenes = [LESSON.scene(n) for n in LESSON.scenes]
     common = {128, 256, 1024}
-    scene_sizes = {int(sc.table["size"]) for sc in scenes}
+    scene_sizes = {LESSON.module("calls").table_size(sc) for sc in scenes}
     assert calls.T1_PROBE[2] != calls.T2_PROBE[1]
     assert not {calls.T1_PROBE[2], calls.T2_PROBE[1]} & (common | scene_sizes)
     assert calls.T1_PROBE[1] not in {float(sc.material.get("eta", 1.5)) for sc in scenes}

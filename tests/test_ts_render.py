@@ -63,7 +63,7 @@ def test_cos_theta_constancy_builds_a_1d_t1():
     perspective camera it is not, and T1 stays 2D. The image is right either way."""
     ortho = LESSON.scene("torus_m030")
     _, st = render_solution(ortho)
-    n = ortho.table["size"]
+    n = LESSON.module("calls").table_size(ortho)
     assert st["cos_theta_constant"] and st["t1_texels"] == [1, n]
     assert st["table_bytes"] == 4 * (n + n * n)                  # float32 R textures
     persp = variant("torus_m030", camera={"projection": "perspective", "fov_y": 30.0,

@@ -22,6 +22,7 @@ direction light travels in: −l.
 """
 from __future__ import annotations
 
+import copy
 import datetime
 import json
 import sys
@@ -41,7 +42,11 @@ from playground.optics import brdf  # noqa: E402
 
 OUT = REPO / "tests" / "fidelity" / "mitsuba"
 SCENES = [("torrance-sparrow", "sphere_m030_grazing"), ("torrance-sparrow", "torus_m010"),
-          ("torrance-sparrow", "torus_m050")]
+          ("torrance-sparrow", "torus_m050"), ("envmaps", "mirror_cube")]
+# an envmaps scene is rendered in the probes' environment: smooth (a bilinear lat-long image and
+# the exact function then agree away from nothing), bright in one place and asymmetric in x, y
+# and z, so that a convention turned or mirrored anywhere shows
+MIRROR_MAP = {"environment": "probe"}
 VARIANT = "scalar_rgb"
 
 
@@ -65,9 +70,62 @@ def _sensor(mi, sc, cam):
             "to_world": T().look_at(origin=eye, target=target, up=up)}
 
 
+ENV_WIDTH = 4096                  # the lat-long image Mitsuba's envmap gets: 0.09° texels
+
+
+def _write(path: Path, img) -> None:
+    """Half-float EXR; an existing file with the same half floats is kept, bytes and all."""
+    if path.is_file():
+        old = images.read(path)
+        if old.shape == img.shape and np.array_equal(
+                old, np.asarray(img, dtype=np.float16).astype(np.float32), equal_nan=True):
+            return
+    images.write(path, img, half=True)
+
+
+def mitsuba_latlong(env, width: int = ENV_WIDTH) -> np.ndarray:
+    """An environment function as a lat-long image in Mitsuba 3's convention (environment.py,
+    LATLONG_CONVENTIONS: u = atan2(d.x, −d.z)/2π at column centres, θ = acos(d.y) at rows from
+    pole to pole, v = i/(H − 1)), each texel the environment at its own direction."""
+    h = width // 2
+    phi = 2 * np.pi * (np.arange(width) + 0.5) / width
+    theta = np.pi * np.arange(h) / (h - 1)
+    st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
+    d = np.stack(np.broadcast_arrays(st * np.sin(phi), ct, -st * np.cos(phi)), -1)
+    return np.asarray(env(d), dtype=np.float32)
+
+
+def _mirror_scene(name):
+    return lessons.get("envmaps").module("passes").variant(name, map=MIRROR_MAP)
+
+
+def render_mirror(mi, sc, name, folder: Path) -> dict:
+    """An envmaps scene: a perfect mirror (Mitsuba's conductor, material "none": reflectance 1)
+    in the probes' environment, given to Mitsuba as a lat-long image in its own convention."""
+    sc = _mirror_scene(name)
+    calls = lessons.get("envmaps").module("calls")
+    env = calls.env_function(calls.map_spec(sc))
+    s = render.setup(sc)
+    ply = folder / f"{name}.ply"
+    s.mesh.to_trimesh().export(ply, vertex_normal=True)
+    scene = mi.load_dict({
+        "type": "scene",
+        "integrator": {"type": "direct", "emitter_samples": 0, "bsdf_samples": 1},
+        "sensor": _sensor(mi, sc, s.camera),
+        "sky": {"type": "envmap", "bitmap": mi.Bitmap(mitsuba_latlong(env))},
+        "shape": {"type": "ply", "filename": str(ply), "face_normals": False,
+                  "bsdf": {"type": "conductor", "material": "none"}},
+    })
+    img = np.array(mi.render(scene), dtype=np.float32)
+    _write(OUT / f"{name}.mirror.exr", img)
+    return {"mirror": f"{name}.mirror.exr"}
+
+
 def render_scene(mi, lesson_id, name, folder: Path) -> dict:
     lesson = lessons.get(lesson_id)
     sc = lesson.scene(name)
+    if lesson_id == "envmaps":
+        return render_mirror(mi, sc, name, folder)
     s = render.setup(sc)
     ply = folder / f"{name}.ply"
     s.mesh.to_trimesh().export(ply, vertex_normal=True)
@@ -95,7 +153,7 @@ def render_scene(mi, lesson_id, name, folder: Path) -> dict:
             })
             img = np.array(mi.render(scene), dtype=np.float32)        # (H, W, 4), top row first
             path = OUT / f"{name}{shape_name}.{part}.exr"
-            images.write(path, img, half=True)
+            _write(path, img)
             out[f"{part}{shape_name}"] = path.name
     return out
 
@@ -136,13 +194,38 @@ def _spec_exact(sc):
         return light.color * x[:, None]
     return radiance
 
+def compare_mirror(name) -> dict:
+    """An envmaps scene (in the probes' environment) against Mitsuba's mirror: the project's
+    exact mirror image (float64 environment at each pixel's exact reflection vector,
+    passes.exact), and the lesson's render through the scene's own cube map and a 512² one."""
+    lesson = lessons.get("envmaps")
+    passes = lesson.module("passes")
+    sc = _mirror_scene(name)
+    theirs = images.read(OUT / f"{name}.mirror.exr").astype(np.float64)
+    exact = passes.exact(sc)
+    cov = theirs[..., 3] > 0.5
+    out = {"coverage_same": bool(np.array_equal(cov, exact[..., 3] > 0))}
+    where = _inner(cov)
+    out["exact_mirror"] = _relative(exact[..., :3], theirs[..., :3], where)
+    out["gl_scene_map"] = _relative(passes.render_with(sc)[..., :3].astype(np.float64),
+                                    theirs[..., :3], where)
+    fine = passes.variant(name, map={**MIRROR_MAP, "res": 512})
+    out["gl_cube_512"] = _relative(passes.render_with(fine)[..., :3].astype(np.float64),
+                                   theirs[..., :3], where)
+    return out
+
+
 def compare(name) -> dict:
     """Ours against Mitsuba's EXRs for one scene (no Mitsuba needed): per pixel relative errors
     (largest channel) of the float64 Lambert and microfacet lobe (exact Smith G) at the
     rasteriser's normals, and of the lesson's GL render with exact-G and Smith–Schlick T2
     tables against the composed image; over pixels away from silhouettes and the terminator.
     Also whether the coverage is the same, and for a sphere what its mesh costs: Mitsuba's mesh
-    image against Mitsuba's exact sphere ("tessellation")."""
+    image against Mitsuba's exact sphere ("tessellation"), and the lesson's render with
+    ``[mesh] normals = "exact"`` against that exact sphere."""
+    meta = json.loads((OUT / "meta.json").read_text())
+    if meta["scenes"][name]["lesson"] == "envmaps":
+        return compare_mirror(name)
     lesson = lessons.get("torrance-sparrow")
     passes, calls, truth = (lesson.module(n) for n in ("passes", "calls", "truth"))
     sc = lesson.scene(name)
@@ -158,10 +241,14 @@ def compare(name) -> dict:
         where = lit & (theirs[..., :3].max(-1) > 1e-3 * theirs[..., :3].max())
         out[part] = _relative(ours[..., :3], theirs[..., :3], where)
     ref = _composed(mat, md, ms)
+    exact_sc = None
     if (OUT / f"{name}.analytic.diffuse.exr").is_file():
         ad, as_ = _mitsuba(name, ".analytic")
         both = lit & _inner(ad[..., 3] > 0.5) & _inner(ad[..., :3].max(-1) > 0)
-        out["tessellation"] = _relative(ref, _composed(mat, ad, as_), both)
+        exact_ref = _composed(mat, ad, as_)
+        out["tessellation"] = _relative(ref, exact_ref, both)
+        exact_sc = copy.deepcopy(sc)                     # the same scene, exact sphere normals
+        exact_sc.mesh = {**sc.mesh, "normals": "exact"}
     k1, k2, (m, eta, size) = calls.table_keys(sc)
     c = calls.grid(size)
     for g, t2 in (("gl_exact_g", brdf.t2_exact(c[:, None], c[None, :], m)),
@@ -170,6 +257,9 @@ def compare(name) -> dict:
                       StudentRun(outputs={k1: truth.t1_truth(m, eta, size), k2: t2}), [])
         img = passes.render(sc, ctx)[..., :3].astype(np.float64)
         out[g] = _relative(img, ref, lit) if np.isfinite(img).all() else np.array([np.inf])
+        if exact_sc is not None and g == "gl_exact_g":
+            img = passes.render(exact_sc, ctx)[..., :3].astype(np.float64)
+            out["gl_exact_g_exact_normals"] = _relative(img, exact_ref, both)
     return out
 
 
@@ -177,12 +267,12 @@ def report() -> str:
     """The comparison as a Markdown table (``tools/mitsuba_refs.py --compare``)."""
     lines = ["| scene | m | what | pixels | mean | p99 | max | over 2 % |", "|---|---|---|---|---|---|---|---|"]
     meta = json.loads((OUT / "meta.json").read_text())
-    for name in meta["scenes"]:
-        m = lessons.get("torrance-sparrow").scene(name).material["roughness"]
+    for name, about in meta["scenes"].items():
+        m = lessons.get(about["lesson"]).scene(name).material.get("roughness", "mirror")
         for what, rel in compare(name).items():
             if what == "coverage_same":
                 continue
-            lines.append(f"| {name} | {m:g} | {what} | {rel.size} | {100 * rel.mean():.3f} % | "
+            lines.append(f"| {name} | {m} | {what} | {rel.size} | {100 * rel.mean():.3f} % | "
                          f"{100 * np.percentile(rel, 99):.2f} % | {100 * rel.max():.2f} % | "
                          f"{100 * (rel > 0.02).mean():.2f} % |")
     return "\n".join(lines)
@@ -201,6 +291,7 @@ def main() -> int:
     mi.set_variant(VARIANT)
     OUT.mkdir(parents=True, exist_ok=True)
     meta = {"mitsuba": mi.__version__, "variant": VARIANT, "spp": 1,
+            "environment": f"lat-long {ENV_WIDTH} × {ENV_WIDTH // 2}, Mitsuba's convention",
             "sampler": "stratified, one unjittered sample per pixel (its centre)",
             "integrator": "direct", "made": datetime.datetime.now(datetime.timezone.utc)
             .isoformat(timespec="seconds"), "scenes": {}}

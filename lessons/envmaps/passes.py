@@ -101,7 +101,7 @@ def _pixel_pipeline(ctx, kind) -> Pipeline:
     student = student_glsl(ctx, USES[kind])      # only what this scene's shader calls
     return Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
                     (Source(f"MAP_KIND={kind}", f"#define MAP_KIND {KIND_ID[kind]}\n"), student,
-                     Source.file(HERE / "shaders" / "pixel_main.frag")))
+                     Source.fixed("surface.glsl"), Source.file(HERE / "shaders" / "pixel_main.frag")))
 
 
 @functools.lru_cache(maxsize=8)

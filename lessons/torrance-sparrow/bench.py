@@ -270,7 +270,28 @@ def shadowing(out: Path, samples: int = 200_000) -> list[dict]:
     lines += [f"| {r['m']:g} | {r['G']} | {r['mean_ratio']:.3f} | {r['p5_ratio']:.3f} | "
               f"{r['min_ratio']:.3f} | {r['max_ratio']:.3f} |" for r in rows]
     (out / "ts_shadowing.md").write_text("\n".join(lines) + "\n")
+    _plot_shadowing(out / "ts_shadowing.png")
     return rows
+
+
+def _plot_shadowing(path, roughness=(0.1, 0.3, 0.5)):
+    """Schlick's G1 over the exact Smith–Beckmann G1 against the angle from the normal."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    theta = np.linspace(0.0, 89.5, 400)
+    c = np.cos(np.radians(theta))
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for m in roughness:
+        ax.plot(theta, brdf.smith_schlick_g1(c, m) / brdf.smith_beckmann_g1(c, m), label=f"m = {m:g}")
+    ax.set_xlabel("angle of light or view from the normal (°)")
+    ax.set_ylabel("Schlick G1 / exact Smith G1")
+    ax.set_title("Smith–Schlick vs exact Smith–Beckmann G1")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 # T1's cos δ axis: how a table of N entries spaces its samples. u in [0, 1] is the texture
@@ -350,7 +371,8 @@ def main(out: Path, quick: bool = False, figures: bool = False) -> int:
         print("NaN/Inf in a rendered frame")
         return 1
     if figures:
-        for name in ("ts_speed_error.png", "ts_speed_error.md", "ts_singularity.png"):
+        for name in ("ts_speed_error.png", "ts_speed_error.md", "ts_singularity.png",
+                     "ts_shadowing.png"):
             shutil.copy(out / name, HERE / "figures" / name)
     print(f"wrote {out}/ts_speed_error.{{csv,md,png}}, ts_singularity.{{csv,png}}, "
           "ts_shadowing.md and ts_resolution.md")

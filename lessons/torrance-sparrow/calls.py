@@ -10,6 +10,8 @@ direction of its own for every test vertex, normals of other lengths than 1.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from playground.engine import render as rnd
@@ -56,9 +58,27 @@ def probe_inputs(lights=PROBE_LIGHTS):
     return n, l, v, scale
 
 
+def entries_for_error(m, error) -> int:
+    """The entries a table uniform in cos δ (the 1999 layout) needs for D looked up in it to be
+    within ``error`` of D's peak: near the peak D ≈ D(1) exp(−2(1 − c)/m²), so linear
+    interpolation errs by h²/8 · |D''| = h²/(2m⁴) of the peak, and N − 1 = 1/h ≥ 1/(m² √(2e)).
+    Measured to be enough for m from 0.05 to 0.5 (the lesson text, "How many entries T1
+    needs"); 16 at least, 16384 at most."""
+    return int(min(16384, max(16, 1 + math.ceil(1.0 / (m * m * math.sqrt(2.0 * error))))))
+
+
+def table_size(scene) -> int:
+    """The scene's table size: ``[table] error`` sizes it for the roughness (entries_for_error),
+    else ``[table] size``."""
+    error = scene.table.get("error")
+    if error is not None:
+        return entries_for_error(float(scene.material["roughness"]), float(error))
+    return int(scene.table.get("size", 128))
+
+
 def table_keys(scene):
     m, eta = float(scene.material["roughness"]), float(scene.material.get("eta", 1.5))
-    size = int(scene.table.get("size", 128))
+    size = table_size(scene)
     return f"t1/{m:g}/{eta:g}/{size}", f"t2/{m:g}/{size}", (m, eta, size)
 
 

@@ -4,7 +4,7 @@ modern per-pixel path (the student's ts.frag), and the GPU probe of the student'
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Literal, Union
 
 import numpy as np
 
@@ -51,6 +51,7 @@ def _pixel_pipeline(ctx, main, vertex=None) -> Pipeline:
         raise StudentError("ts.frag must define vec3 shade(vec3 n, vec3 l, vec3 v).")
     vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
     return Pipeline(tuple(vertex), (Source.file(HERE / "shaders" / "uniforms.glsl"), student,
+                                    Source.fixed("surface.glsl"),
                                     Source.file(HERE / "shaders" / main)))
 
 
@@ -197,6 +198,9 @@ class Render(schema.Render, kw_only=True):
 
 
 class Tables(schema.TableSpec, kw_only=True):
+    error: Union[Annotated[float, schema.Meta(
+        gt=0, lt=1, description="sizes the tables for the roughness instead of size: the "
+        "largest error of D looked up in T1, relative to its peak")], None] = None
     scale: Annotated[bool, schema.Meta(description="8-bit tables scaled to their maximum")] = False
     collapse: Annotated[bool, schema.Meta(description="T1 as one row where cos θ is constant")] = True
 

@@ -102,6 +102,7 @@ def build(spec: dict, base_dir: Path | None = None) -> Mesh:
     spec = dict(spec)
     kind = spec.pop("kind", None)
     offsets = spec.pop("instances", None)
+    spec.pop("normals", None)                  # a sphere's per-pixel normals: render.setup
     if kind == "file":
         path = Path(spec["path"])
         mesh = load(path if path.is_absolute() or base_dir is None else base_dir / path)

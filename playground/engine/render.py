@@ -21,6 +21,7 @@ class SceneSetup:
     mesh: geometry.Mesh
     camera: cam.Camera
     lights: list
+    exact_sphere: tuple = (0.0, 0.0, 0.0, 0.0)   # centre, radius: [mesh] normals = "exact"
 
     def uniforms(self) -> dict:
         """The uniforms every pipeline of the playground understands."""
@@ -29,7 +30,8 @@ class SceneSetup:
         return {"u_view_projection": self.camera.view_projection, "u_view": self.camera.view,
                 "u_eye": self.camera.eye,
                 "u_forward": self.camera.forward, "u_orthographic": int(self.camera.orthographic),
-                "u_light_dir": light.direction, "u_light_color": light.color}
+                "u_light_dir": light.direction, "u_light_color": light.color,
+                "u_exact_sphere": self.exact_sphere}
 
 
 def setup(scene) -> SceneSetup:
@@ -39,7 +41,18 @@ def setup(scene) -> SceneSetup:
         base = scene.path.parent if scene.path else None
         _MESHES[key] = geometry.build(scene.mesh, base)
     return SceneSetup(_MESHES[key], cam.from_spec(scene.camera, scene.width, scene.height),
-                      cam.lights_from_spec(scene.lights))
+                      cam.lights_from_spec(scene.lights), _exact_sphere(scene))
+
+
+def _exact_sphere(scene) -> tuple:
+    """(centre, radius) for glsl_fixed/surface.glsl where a sphere scene asks for exact normals."""
+    mesh = scene.mesh
+    if mesh.get("kind") != "sphere" or mesh.get("normals", "interpolated") != "exact":
+        return (0.0, 0.0, 0.0, 0.0)
+    if mesh.get("instances"):
+        raise ValueError(f"{scene.path or scene.name}: [mesh] normals = \"exact\" is for one "
+                         "sphere; remove instances or the exact normals")
+    return (0.0, 0.0, 0.0, float(mesh.get("radius", 1.0)))
 
 
 _GPU_MESHES: dict = {}
@@ -60,7 +73,7 @@ def gpu_geometry(mesh: geometry.Mesh, **extra) -> Geometry:
 
 SHADERS = Path(__file__).resolve().parent / "shaders"
 AUX = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
-               (Source.file(SHADERS / "aux.frag"),))
+               (Source.fixed("surface.glsl"), Source.file(SHADERS / "aux.frag")))
 FULLSCREEN_VERT = Source.file(SHADERS / "fullscreen.vert")
 
 
@@ -98,7 +111,7 @@ _QUAD = geometry.quad(2.0, 2.0)
 
 
 GBUFFER = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
-                   (Source.file(SHADERS / "gbuffer.frag"),))
+                   (Source.fixed("surface.glsl"), Source.file(SHADERS / "gbuffer.frag")))
 
 
 def gbuffer(scene, s: SceneSetup | None = None) -> dict:

@@ -40,6 +40,9 @@ class Sphere(_Mesh, tag="sphere", kw_only=True):
     radius: PositiveFloat = 1.0
     segments: Count = 64
     rings: Count = 32
+    normals: Annotated[Literal["interpolated", "exact"], Meta(
+        description="per-pixel paths: the mesh's interpolated normal, or the sphere's own where "
+                    "the pixel's ray meets it")] = "interpolated"
 
 
 class Torus(_Mesh, tag="torus", kw_only=True):

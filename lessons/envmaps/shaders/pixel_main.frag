@@ -21,8 +21,10 @@ uniform sampler2D u_back;
 #endif
 
 void main() {
-    vec3 n = normalize(v_normal);
-    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - v_position);
+    vec3 n = v_normal, q = v_position;
+    surface(n, q, u_eye, u_forward, u_orthographic);     // glsl_fixed/surface.glsl
+    n = normalize(n);
+    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - q);
     vec3 r = u_world_to_map * reflect_dir(n, v);
     // textureLod: no mipmaps, and no implicit derivatives inside the branches below
 #if MAP_KIND == 0

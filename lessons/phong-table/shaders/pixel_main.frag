@@ -1,5 +1,6 @@
-// The lesson's per-pixel entry point: hands the interpolated (NOT normalised) normal, the
-// direction to the light and the direction to the viewer to the student's shade().
+// The lesson's per-pixel entry point: hands the interpolated (NOT normalised) normal (or a
+// sphere's exact one, surface.glsl), the direction to the light and the direction to the
+// viewer to the student's shade().
 uniform vec3 u_light_dir;
 uniform vec3 u_eye;
 uniform vec3 u_forward;
@@ -10,6 +11,8 @@ in vec3 v_normal;
 out vec4 frag_color;
 
 void main() {
-    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - v_position);
-    frag_color = vec4(shade(v_normal, u_light_dir, v), 1.0);
+    vec3 n = v_normal, p = v_position;
+    surface(n, p, u_eye, u_forward, u_orthographic);     // glsl_fixed/surface.glsl
+    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
+    frag_color = vec4(shade(n, u_light_dir, v), 1.0);
 }

@@ -10,7 +10,9 @@ in vec3 v_normal;
 out vec4 frag_color;
 
 void main() {
-    vec3 n = normalize(v_normal);
-    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - v_position);
+    vec3 n = v_normal, p = v_position;
+    surface(n, p, u_eye, u_forward, u_orthographic);     // glsl_fixed/surface.glsl
+    n = normalize(n);
+    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
     frag_color = vec4(dot(n, u_light_dir), dot(n, v), 1.0, 1.0);
 }
