@@ -4,11 +4,11 @@ and Lighting" (SIGGRAPH 1999). Conventions: see the README, section "Conventions
 The package has four wings, each importing only downwards: ``engine`` (GL), ``optics`` (float64
 truth, no GL), ``checking`` (one submission), ``grading`` (a class); ``cli`` and ``bench`` sit on
 top. For notebooks, the optics modules are also reachable from here, loaded on first use:
-``from playground import brdf, envmap, environment, mapbuild``.
+``from playground import brdf, envmap, environment, mapbuild, metals``.
 """
 __version__ = "0.1.0"
 
-_OPTICS = ("brdf", "envmap", "environment", "mapbuild")
+_OPTICS = ("brdf", "envmap", "environment", "mapbuild", "metals")
 
 
 def __getattr__(name):

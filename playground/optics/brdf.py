@@ -2,7 +2,8 @@
 
 Conventions: unit vectors point away from the surface (n, l towards the light, v towards the
 viewer), h = (l + v)/|l + v|; cos α = n·l, cos β = n·v, cos δ = n·h, cos θ = h·l. Functions take
-cosines or arrays of row vectors (…, 3) and broadcast.
+cosines or arrays of row vectors (…, 3) and broadcast. The exception is :func:`refract`, which
+keeps GLSL's convention (its incident direction travels towards the surface).
 
 Two normalisations, named:
 
@@ -61,6 +62,26 @@ def fresnel_dielectric(cos_theta, eta):
     """Exact unpolarised Fresnel reflectance, (R_s + R_p)/2; 0.04 at normal incidence for η = 1.5."""
     rs, rp = fresnel_dielectric_sp(cos_theta, eta)
     return 0.5 * (rs + rp)
+
+
+def refract(d, n, eta):
+    """GLSL's refract(I, N, eta), in float64 over (…, 3): the unit refracted direction, or the zero
+    vector under total internal reflection.
+
+    The one exception to "directions point away from the surface": like GLSL, ``d`` is the unit
+    incident direction travelling *towards* the surface and ``n`` the unit normal on d's side
+    (d·n ≤ 0). ``eta`` = n_incident / n_transmitted, the inverse of :func:`fresnel_dielectric`'s:
+    from air into glass refract takes 1/1.5 where fresnel_dielectric takes 1.5. With c = n·d
+    and k = 1 − eta²(1 − c²): 0 where k < 0, else eta·d − (eta·c + √k)·n.
+    """
+    d = np.asarray(d, dtype=np.float64)
+    n = np.asarray(n, dtype=np.float64)
+    eta = np.asarray(eta, dtype=np.float64)[..., None]
+    # clamped: a cosine of unit vectors is rounded slightly past ±1, and c² > 1 is not a direction
+    c = np.clip(_dot(n, d), -1.0, 1.0)[..., None]
+    k = 1.0 - eta * eta * (1.0 - c * c)
+    t = eta * d - (eta * c + np.sqrt(np.maximum(k, 0.0))) * n
+    return np.where(k < 0.0, 0.0, t)
 
 
 def fresnel_conductor(cos_theta, n, k):
