@@ -83,6 +83,128 @@ def pyrender_frame_ms(sc, repeats: int) -> float | None:
     return statistics.median(times)
 
 
+FLOOR_FRAG = "out vec4 frag_color;\nvoid main() { frag_color = vec4(0.5); }\n"
+
+
+def _resized(sc, size: int):
+    import copy
+    sc = copy.deepcopy(sc)
+    sc.width = sc.height = size
+    return sc
+
+
+def _frame(ctx, passes, target, n: int) -> float:
+    """Milliseconds of ``n`` runs of ``passes`` with glFinish and the readback of ``target``."""
+    from .engine.passes import run
+    t = time.perf_counter()
+    for _ in range(n):
+        for p in passes:
+            run(p)
+        ctx.finish()
+        target.read()
+    return (time.perf_counter() - t) * 1000 / n
+
+
+def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None = None,
+           lesson_ids=None) -> int:
+    """Every lesson scene's frame against the floor and pyrender, side by side in one run.
+
+    Ours: the lesson's passes (``passes.build``, the solution's outputs) run again and again,
+    glFinish and readback each frame; the **floor**: the same mesh, camera, target format and
+    readback, as many passes, with a constant-colour fragment shader — what rasterising and
+    reading back alone cost here. Interleaved frame by frame, ``rounds`` rounds of ``repeats``
+    frames (the medians of the rounds, their spread in the JSON). ``render()``: the lesson's
+    ``render`` as the checker calls it (build, draw, read, release). pyrender draws the same
+    mesh in a worker process of its own (in one process with ours it has crashed llvmpipe)."""
+    import json
+    import platform
+    import numpy as np
+    from .checking import sandbox
+    from .checking.submission import Context
+    from .engine import gpu, render as rnd
+    from .engine.passes import Pass, Pipeline, Source, Target
+    floor_pipe = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
+                          (Source("floor.frag", FLOOR_FRAG),))
+    ctx = gpu.context()
+    rows = []
+    for lesson in lessons.all_lessons():
+        if lesson_ids and lesson.id not in lesson_ids:
+            continue
+        lesson.require_solution("bench --frames")
+        scenes = [_resized(lesson.scene(n), size) for n in lesson.scenes]
+        py = [f for f in lesson.student_files if f.endswith(".py")]
+        run_ = sandbox.run(lesson, lesson.solution_dir, scenes, py) if py else sandbox.StudentRun()
+        lctx = Context(lesson, lesson.solution_dir, run_, [])
+        build, render_fn = lesson.module("passes").build, lesson.hook("render")
+        for sc in scenes:
+            passes, target, resources = build(sc, lctx)
+            s = rnd.setup(sc)
+            floor_target = Target(size, size, target.precision)
+            floor = [Pass(floor_pipe, floor_target, rnd.gpu_geometry(s.mesh), uniforms=s.uniforms())
+                     for _ in passes]
+            try:
+                _frame(ctx, passes, target, 2)
+                _frame(ctx, floor, floor_target, 2)               # warm-up: compile, upload
+                ours, base = [], []
+                for _ in range(rounds):
+                    pair = [(_frame(ctx, passes, target, 1), _frame(ctx, floor, floor_target, 1))
+                            for _ in range(repeats)]
+                    ours.append(statistics.median(p[0] for p in pair))
+                    base.append(statistics.median(p[1] for p in pair))
+            finally:
+                for obj in [*resources, floor_target,
+                            *{id(p.geometry): p.geometry for p in passes
+                              if p.geometry.transient}.values()]:
+                    obj.release()
+            times = []
+            for _ in range(max(3, repeats // 4)):
+                t = time.perf_counter()
+                render_fn(sc, lctx)
+                times.append((time.perf_counter() - t) * 1000)
+            py_ms = _pyrender_in_worker(lesson.id, sc.name, size, repeats)
+            row = {"lesson": lesson.id, "scene": sc.name, "passes": len(passes),
+                   "ms": statistics.median(ours), "ms_rounds": ours,
+                   "floor_ms": statistics.median(base), "floor_rounds": base,
+                   "render_ms": statistics.median(times), "pyrender_ms": py_ms}
+            row["vs_floor"] = row["ms"] / row["floor_ms"]
+            row["render_vs_floor"] = row["render_ms"] / row["floor_ms"]
+            row["fps_vs_pyrender"] = py_ms / row["ms"] if py_ms else None
+            rows.append(row)
+            print(f"{lesson.id}/{sc.name}: {row['ms']:.2f} ms ({row['vs_floor']:.2f}× floor), "
+                  f"render() {row['render_ms']:.2f} ms, pyrender "
+                  + (f"{py_ms:.2f} ms" if py_ms else "not installed"), file=sys.stderr)
+    info = {"size": size, "repeats": repeats, "rounds": rounds, "renderer": gpu.info(),
+            "machine": platform.platform(), "cpus": os.cpu_count(),
+            "python": platform.python_version(), "numpy": np.__version__}
+    lines = [f"{size}² frames, medians of {rounds} rounds of {repeats} interleaved frames "
+             f"({info['renderer'].get('renderer')}, {info['cpus']} CPUs)", "",
+             "| lesson | scene | passes | ms/frame | floor ms | vs floor | render() ms | "
+             "render() vs floor | pyrender ms | fps vs pyrender |", "|---" * 10 + "|"]
+    for r in rows:
+        py_cells = (f"{r['pyrender_ms']:.2f} | {r['fps_vs_pyrender']:.2f}×" if r["pyrender_ms"]
+                    else "not installed | –")
+        lines.append(f"| {r['lesson']} | {r['scene']} | {r['passes']} | {r['ms']:.2f} | "
+                     f"{r['floor_ms']:.2f} | {r['vs_floor']:.2f} | {r['render_ms']:.2f} | "
+                     f"{r['render_vs_floor']:.2f} | {py_cells} |")
+    out = Path(out or Path("out") / "bench")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "frames.json").write_text(json.dumps({"info": info, "rows": rows}, indent=2))
+    (out / "frames.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"wrote {out / 'frames.md'} and {out / 'frames.json'}")
+    return 0 if all(np.isfinite(r["ms"]) for r in rows) else 1
+
+
+def _pyrender_in_worker(lesson_id: str, scene: str, size: int, repeats: int):
+    """pyrender's median ms for the scene, measured in a process of its own; None without it."""
+    r = subprocess.run([sys.executable, "-m", "playground.bench", "pyrender", lesson_id, scene,
+                        str(size), str(repeats)], capture_output=True, text=True, timeout=600)
+    try:
+        return float(r.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        return None
+
+
 def check_latency(runs: int = 7, lesson_id: str = "phong-table") -> int:
     """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images written)."""
     lesson = lessons.get(lesson_id)
@@ -187,3 +309,11 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
           f"{1000 * wall * jobs / len(verdicts):.0f} ms per lesson check per core; "
           f"target >= 1 per second per core: {'met' if rate / jobs >= 1 else 'NOT met'}")
     return 0
+
+
+if __name__ == "__main__" and len(sys.argv) == 6 and sys.argv[1] == "pyrender":
+    # the pyrender worker of frames(): prints one number, the median ms (nothing without pyrender)
+    _lesson = lessons.get(sys.argv[2])
+    _ms = pyrender_frame_ms(_resized(_lesson.scene(sys.argv[3]), int(sys.argv[4])), int(sys.argv[5]))
+    if _ms is not None:
+        print(_ms)

@@ -243,7 +243,7 @@ def cmd_grade(a) -> int:
     from .grading.grade import grade
     from .grading.ids import terminal
     verdicts = grade(Path(a.submissions), Path(a.output), a.lessons, a.jobs, a.timeout,
-                     sandboxed=not a.no_sandbox)
+                     sandboxed=not a.no_sandbox, flip=a.flip)
     students = sorted({v["student"] for v in verdicts})
     print(f"graded {len(students)} students × {len({v['lesson'] for v in verdicts})} lessons: "
           f"{sum(v['passed'] for v in verdicts)}/{len(verdicts)} passed; results in "
@@ -284,6 +284,9 @@ def cmd_bench(a) -> int:
         from .bench import check_latency
         lessons.get(a.lesson or "phong-table").require_solution("bench --check-latency")
         return check_latency(a.runs, a.lesson or "phong-table")
+    if a.frames:
+        from .bench import frames
+        return frames(a.size, a.repeats)
     if a.grade_throughput:
         from .bench import grade_throughput
         for lesson in lessons.all_lessons():       # its synthetic class is made of solutions
@@ -376,6 +379,9 @@ def parser() -> argparse.ArgumentParser:
                    help="students checked in parallel (default: one per core)")
     s.add_argument("--timeout", type=float, help="wall-clock seconds per student and lesson "
                    "(default: the lesson's time limit + 30)")
+    s.add_argument("--flip", action="store_true",
+                   help="add the FLIP perceptual metric to failed images' pictures (informs, "
+                        "never decides; the largest cost of a wrong submission)")
     s.add_argument("--no-sandbox", action="store_true",
                    help="grade without bubblewrap (student code then runs with your rights: "
                         "the results have no integrity, and say so)")
@@ -392,6 +398,11 @@ def parser() -> argparse.ArgumentParser:
                    help="median wall time of a cold `playground check LESSON` process "
                    "(default phong-table)")
     s.add_argument("--runs", type=int, default=7)
+    s.add_argument("--frames", action="store_true",
+                   help="every lesson scene's frame against the floor (rasterising and readback "
+                        "alone) and pyrender, side by side")
+    s.add_argument("--size", type=int, default=512, help="--frames: pixels per side")
+    s.add_argument("--repeats", type=int, default=40, help="--frames: frames per round")
     s.add_argument("--grade-throughput", action="store_true",
                    help="grade a synthetic class and report submissions per second")
     s.add_argument("--students", type=int, default=200)
@@ -403,15 +414,6 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .checking.submission import StudentError
-    from .grading.export import ExportError
-    from .engine.gpu import GPUError
-    from .grading.grade import GradeError
-    from .grading.ids import terminal
-    from .engine.images import ImageError
-    from .optics.environment import EnvironmentMapError
-    from .engine.passes import ShaderError
-    from .engine.scene import SceneError
     a = parser().parse_args(argv)
     try:
         return a.fn(a)
@@ -420,22 +422,38 @@ def main(argv=None) -> int:
         # point stdout at /dev/null so the interpreter's last flush cannot fail either)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
-    except (StudentError, ShaderError) as exc:
+    except Exception as exc:  # noqa: BLE001 - sorted by _exit_code, never a traceback
+        return _exit_code(exc)
+
+
+def _exit_code(exc: Exception) -> int:
+    """One paragraph for what went wrong, and the exit code: 1 for the student's code, 2 for
+    bad usage or unreadable input, 2 for a bug of ours. The exception classes are imported
+    only here, when something went wrong: importing them up front would delay the student's
+    child process, which `check` starts first."""
+    from .checking.submission import StudentError
+    from .engine.gpu import GPUError
+    from .engine.images import ImageError
+    from .engine.passes import ShaderError
+    from .engine.scene import SceneError
+    from .grading.export import ExportError
+    from .grading.grade import GradeError
+    from .grading.ids import terminal
+    from .optics.environment import EnvironmentMapError
+    if isinstance(exc, (StudentError, ShaderError)):
         print(f"error: {terminal(exc, keep_lines=True)}", file=sys.stderr)
         return 1
-    except (lessons.LessonError, SceneError, ImageError, EnvironmentMapError, GPUError, UsageError,
-            ExportError, GradeError, OSError) as exc:
+    if isinstance(exc, (lessons.LessonError, SceneError, ImageError, EnvironmentMapError,
+                        GPUError, UsageError, ExportError, GradeError, OSError)):
         print(f"error: {terminal(exc, keep_lines=True)}", file=sys.stderr)
         return 2
-    except Exception as exc:  # noqa: BLE001 - a bug of ours: one paragraph, not a traceback
-        if os.environ.get("PLAYGROUND_DEBUG"):
-            raise
-        print(f"internal error in playground ({type(exc).__name__}: "
-              f"{terminal(exc, keep_lines=True)}). This is a bug in the "
-              "playground, not in your submission; rerun with PLAYGROUND_DEBUG=1 for the "
-              "traceback and report it.", file=sys.stderr)
-        return 2
-
+    if os.environ.get("PLAYGROUND_DEBUG"):
+        raise exc
+    print(f"internal error in playground ({type(exc).__name__}: "
+          f"{terminal(exc, keep_lines=True)}). This is a bug in the "
+          "playground, not in your submission; rerun with PLAYGROUND_DEBUG=1 for the "
+          "traceback and report it.", file=sys.stderr)
+    return 2
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -34,6 +34,11 @@ def test_bundle_contents(bundle):
         assert not any(n.startswith("lessons/torrance-sparrow") for n in names)
         solutions = {p.read_bytes() for p in LESSON.solution_dir.iterdir()}
         assert not any(z.read(n) in solutions for n in names)
+        # the instructor's upload carries the truth (its grader computes it, like `grade`),
+        # not the student pack's recorded answers
+        assert "playground/optics/brdf.py" in names and "playground/optics/mapbuild.py" in names
+        assert z.read("lessons/phong-table/truth.py") == (LESSON.path / "truth.py").read_bytes()
+        assert not any(n.endswith("answers.npz") for n in names)
         setup = z.read("setup.sh").decode()
         assert "libegl1" in setup and "libgl1-mesa-dri" in setup and "pip install" in setup
         assert "bubblewrap" in setup

@@ -38,11 +38,18 @@ def test_check_json_schema_and_pictures(tmp_path):
     names = [c["name"] for c in v["checks"]]
     assert names[:3] == ["table", "texcoords", "shader"]
     img = next(c for c in v["checks"] if c["kind"] == "image")
-    for key in ("mean", "rms", "max", "max_at", "percent_over_fail", "flip_mean"):
+    for key in ("mean", "rms", "max", "max_at", "percent_over_fail"):
         assert key in img["figures"]
     pic = images.read(img["images"]["compare"])
     sc = lessons.get("phong-table").scene(img["name"].split(": ")[1])
-    assert pic.shape[1] > 3 * sc.width                  # yours | reference | error | FLIP
+    assert 3 * sc.width < pic.shape[1] < 4 * sc.width   # yours | reference | error: it passes
+    assert img["figures"].get("flip_mean") is None      # FLIP is for images that do not pass
+    wrong = lessons.REPO / "tests" / "submissions" / "phong-table" / "light_reversed"
+    v = json.loads(pg("check", "phong-table", wrong, "--json", "-o", tmp_path / "w").stdout)
+    img = next(c for c in v["checks"] if c["kind"] == "image" and c["status"] == "fail")
+    assert isinstance(img["figures"]["flip_mean"], float)
+    sc = lessons.get("phong-table").scene(img["name"].split(": ")[1])
+    assert images.read(img["images"]["compare"]).shape[1] > 4 * sc.width   # … | FLIP
 
 
 def test_check_failure_exit_code_and_text(tmp_path):

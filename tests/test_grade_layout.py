@@ -89,3 +89,20 @@ def test_grade_children_start_from_a_private_copy_of_a_warm_shader_cache(tmp_pat
     assert mine.is_relative_to(private) and "PLAYGROUND_SHADER_SEED" not in os.environ
     assert sorted(p.relative_to(mine) for p in mine.rglob("*")) == \
         sorted(p.relative_to(seed) for p in seed.rglob("*"))
+
+
+def test_flip_is_added_to_graded_pictures_only_when_asked(tmp_path):
+    """FLIP informs and never decides, and it is the largest cost of a wrong submission's check:
+    the grader leaves it out unless `--flip` asks; the verdicts are the same either way."""
+    from playground.grading.grade import grade
+    wrong = lessons.REPO / "tests" / "submissions" / "phong-table" / "light_reversed"
+    shutil.copytree(wrong, tmp_path / "class" / "eve" / "phong-table")
+    figures = {}
+    for flip in (False, True):
+        v = grade(tmp_path / "class", tmp_path / f"out{flip}", ["phong-table"], flip=flip)[0]
+        images = [c for c in v["checks"] if c["kind"] == "image" and c["status"] == "fail"]
+        assert images and all(c["images"] for c in images)
+        figures[flip] = [(c["name"], c["status"], c["figures"].get("flip_mean")) for c in images]
+    assert all(f is None for _, _, f in figures[False])
+    assert all(isinstance(f, float) for _, _, f in figures[True])
+    assert [x[:2] for x in figures[False]] == [x[:2] for x in figures[True]]

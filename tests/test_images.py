@@ -136,3 +136,18 @@ def test_replace_if_changed_keeps_the_old_bytes_for_the_same_pixels(tmp_path):
     images.replace_if_changed(other, final)
     assert not other.exists() and final.read_bytes() != old
     assert np.array_equal(images.read(final, raw=True), want)
+
+
+def test_srgb_encode_is_what_openimageio_computes():
+    """encode_srgb is the sRGB transfer function in numpy; OpenImageIO's colorconvert is the
+    library's own: every code within ±1 over a fine ramp and random colours, alpha untouched."""
+    import OpenImageIO as oiio
+    rng = np.random.default_rng(5)
+    img = np.concatenate([np.linspace(0, 1, 4096, dtype=np.float32).reshape(64, 64, 1).repeat(3, 2),
+                          rng.uniform(0, 1, (64, 64, 3)).astype(np.float32)], axis=0)
+    rgba = np.concatenate([img, rng.uniform(0, 1, img.shape[:2] + (1,)).astype(np.float32)], 2)
+    out = oiio.ImageBufAlgo.colorconvert(oiio.ImageBuf(np.ascontiguousarray(img)), "linear", "sRGB")
+    want = np.round(np.clip(np.asarray(out.get_pixels(oiio.FLOAT)).reshape(img.shape), 0, 1) * 255)
+    got = images.encode_srgb(rgba)
+    assert np.abs(got[..., :3].astype(int) - want.astype(int)).max() <= 1
+    assert np.array_equal(got[..., 3], np.round(rgba[..., 3] * 255).astype(np.uint8))

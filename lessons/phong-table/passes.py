@@ -40,7 +40,8 @@ VERTEX_PATH = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.v
                        (Source.fixed("texenv.glsl"), Source.fixed("vertex_table.frag")))
 
 
-def render(scene, ctx) -> np.ndarray:
+def build(scene, ctx):
+    """The passes of one scene, ready to run: (passes, target, resources to release)."""
     s = rnd.setup(scene)
     mat, model = dict(scene.material), scene.material.get("model", "phong")
     mat["light_color"] = s.lights[0].color
@@ -51,31 +52,35 @@ def render(scene, ctx) -> np.ndarray:
                            f"{table_size(scene)} ([table] size).")
     precision = scene.table.get("precision", "float32")
     path = scene.render.get("path", "pixel")
+    if path == "vertex":                   # before any GL object exists: nothing to release
+        key = f"{scene.name}/texcoords"
+        coords = ctx.numeric(ctx.output(key, "texcoords"), "texcoords", 1, len(s.mesh.normals))
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
     tex = Texture(table, precision)
     uniforms = {**s.uniforms(), **material_uniforms(mat, model, mat["exponent"], len(table))}
     try:
         if path == "vertex":
-            key = f"{scene.name}/texcoords"
-            coords = ctx.numeric(ctx.output(key, "texcoords"), "texcoords", 1, len(s.mesh.normals))
             size = len(table)
             # s' = c (N-1)/(2N) + 1/2 puts c = ±1 on the end texels' centres; t' = 1/2
             uniforms["u_texture_matrix0"] = ((size - 1) / (2 * size), 0.0, 0.5, 0.5)
             # GL_MODULATE by the texture environment colour k_s L_light, clamped as GL does
             uniforms["u_specular"] = tuple(np.clip(np.asarray(mat["specular"], dtype=float)
                                                    * np.asarray(mat["light_color"]), 0.0, 1.0))
-            geo = rnd.gpu_geometry(s.mesh, a_texcoord0=coords)
-            try:
-                run(Pass(VERTEX_PATH, target, geo, uniforms=uniforms, textures={"u_table": tex}))
-            finally:
-                geo.release()
+            # a transient geometry: run_passes releases it
+            passes = [Pass(VERTEX_PATH, target, rnd.gpu_geometry(s.mesh, a_texcoord0=coords),
+                           uniforms=uniforms, textures={"u_table": tex})]
         else:
-            run(Pass(pixel_pipeline(ctx, "pixel_main.frag"), target, rnd.gpu_geometry(s.mesh),
-                     uniforms=uniforms, textures={"u_table": tex}))
-        return target.read_float()
-    finally:
+            passes = [Pass(pixel_pipeline(ctx, "pixel_main.frag"), target,
+                           rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures={"u_table": tex})]
+    except BaseException:
         target.release()
         tex.release()
+        raise
+    return passes, target, (target, tex)
+
+
+def render(scene, ctx) -> np.ndarray:
+    return rnd.run_passes(build(scene, ctx))
 
 
 def probe_shade(ctx, n, l, v, table, material, exponent, models) -> dict:

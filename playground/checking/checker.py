@@ -116,7 +116,8 @@ def _image_check(lesson, sc, ctx, ref, aux, out_dir, with_flip, pictures="all") 
             f"no reference image for scene {sc.name}: run `playground refs {lesson.id}`."])
     res = compare(img, ref, lesson.tolerance_for(sc.name), aux, with_flip=False)
     wanted = pictures == "all" or (pictures == "failed" and res.status != "pass")
-    if with_flip and wanted:
+    if with_flip and wanted and res.status != "pass":
+        # FLIP informs and never decides: it is worth its 45 ms only where something is off
         attach_flip(res, img, ref)
     figures = dict(res.figures, **({"render": ctx.stats[sc.name]} if sc.name in ctx.stats else {}))
     check_ = Check(name, "image", res.status, pts, list(res.hints), figures)

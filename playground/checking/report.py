@@ -1,6 +1,7 @@
 """Pictures for the student: yours | reference | error map | FLIP, labelled, as one PNG."""
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -17,11 +18,14 @@ def colormap(values: np.ndarray) -> np.ndarray:
     return np.asarray(out.get_pixels(oiio.FLOAT)).reshape(v.shape[0], v.shape[1], 3)
 
 
+@functools.lru_cache(maxsize=64)        # the same few labels on every picture of a check
 def _label(width: int, text: str) -> np.ndarray:
     import OpenImageIO as oiio
     buf = oiio.ImageBuf(oiio.ImageSpec(width, 18, 3, oiio.FLOAT))
     oiio.ImageBufAlgo.render_text(buf, 3, 14, text, 12)
-    return np.asarray(buf.get_pixels(oiio.FLOAT)).reshape(18, width, 3)
+    label = np.asarray(buf.get_pixels(oiio.FLOAT)).reshape(18, width, 3)
+    label.setflags(write=False)
+    return label
 
 
 def side_by_side(panels: list[tuple[str, np.ndarray]], gap: int = 2) -> np.ndarray:

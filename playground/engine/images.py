@@ -53,17 +53,19 @@ def load_latlong(path, convention: str = "playground") -> np.ndarray:
 
 
 def encode_srgb(linear) -> np.ndarray:
-    """Linear radiance -> 8-bit sRGB code values (uint8), clamped to [0, 1] first."""
-    oiio = _oiio()
-    a = np.ascontiguousarray(np.clip(np.nan_to_num(linear, nan=0.0), 0.0, 1.0), dtype=np.float32)
+    """Linear radiance -> 8-bit sRGB code values (uint8), clamped to [0, 1] first: the sRGB
+    transfer function (IEC 61966-2-1) in numpy, per pixel, which is what OpenImageIO's
+    colorconvert("linear", "sRGB") computes (tests/test_images.py holds them to ±1 code) at
+    about half its cost (it goes through an ImageBuf both ways)."""
+    a = np.clip(np.nan_to_num(np.asarray(linear, dtype=np.float32), nan=0.0), 0.0, 1.0)
     if a.ndim == 2:
         a = a[:, :, None]
-    nc = a.shape[2]
-    buf = oiio.ImageBuf(a)
-    out = oiio.ImageBufAlgo.colorconvert(buf, "linear", "sRGB") if nc != 2 else buf
-    px = np.asarray(out.get_pixels(oiio.FLOAT)).reshape(a.shape)
-    if nc == 4:
-        px[..., 3] = a[..., 3]                       # alpha is not colour: keep it linear
+    colour = a if a.shape[2] not in (2, 4) else a[..., :a.shape[2] - 1]
+    if a.shape[2] == 2:                              # grey + alpha: OIIO left these alone
+        colour = a[..., :0]
+    enc = np.where(colour <= 0.0031308, 12.92 * colour,
+                   1.055 * np.power(colour, 1 / 2.4, dtype=np.float32) - 0.055)
+    px = np.concatenate([enc, a[..., enc.shape[2]:]], axis=2)   # alpha stays linear
     return np.round(np.clip(px, 0, 1) * 255).astype(np.uint8)
 
 

@@ -215,9 +215,11 @@ class Target:
         """Pixels as (H, W, 4), top row first: float32 for float targets, uint8 for RGBA8."""
         w, h = self.size
         u8 = self.precision == "uint8"
-        raw = self.fbo.read(components=4, dtype="f1" if u8 else "f4")
-        arr = np.frombuffer(raw, dtype=np.uint8 if u8 else np.float32)
-        return arr.reshape(h, w, 4)[::-1].copy()
+        # one allocation: GL writes straight into the array (bottom row first), and the top-row-
+        # first image is a view of it (a fresh array per call: no caller shares it)
+        arr = np.empty((h, w, 4), dtype=np.uint8 if u8 else np.float32)
+        self.fbo.read_into(arr, components=4, dtype="f1" if u8 else "f4")
+        return arr[::-1]
 
     def read_float(self) -> np.ndarray:
         px = self.read()

@@ -1,6 +1,7 @@
 """A Gradescope autograder: ``playground autograder-bundle`` writes it, Gradescope runs it.
 
-The zip is the student pack (no solutions, no tests) plus ``setup.sh`` (system EGL/Mesa and this
+The zip is the student pack (no solutions, no tests) with the truth the pack leaves out (the
+bundle is uploaded by the instructor; its grader computes the truth) plus ``setup.sh`` (system EGL/Mesa and this
 project into a virtual environment) and ``run_autograder``, which calls :func:`run`: the
 submission is graded with the same grade child and check code as ``playground grade``, and
 ``results/results.json`` is written in Gradescope's format. Paths follow Gradescope's
@@ -41,7 +42,8 @@ def build(out_zip: Path, lesson_ids=None) -> Path:
     from .export import export_student
     out_zip = Path(out_zip)
     with tempfile.TemporaryDirectory() as tmp:
-        pack = export_student(Path(tmp) / "pack", lesson_ids)
+        # with the truth: the bundle is the instructor's upload, no student sees it
+        pack = export_student(Path(tmp) / "pack", lesson_ids, truth=True)
         (pack / "setup.sh").write_text(SETUP)
         (pack / "run_autograder").write_text(RUN)
         out_zip.parent.mkdir(parents=True, exist_ok=True)

@@ -56,7 +56,8 @@ IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
 # (the pack keeps environment.py, the lessons' inputs), and each lesson's truth.py, replaced by a
 # stub that replays the recorded answers (checking/answers.py); bench.py and figures.py need the
 # solutions and the truth, so they stay behind too.
-TRUTH = ["playground/optics/brdf.py", "playground/optics/envmap.py", "playground/optics/mapbuild.py"]
+TRUTH = ["playground/optics/brdf.py", "playground/optics/envmap.py", "playground/optics/mapbuild.py",
+         "playground/optics/metals.py"]
 LESSON_LEFT_OUT = ("solution", "__pycache__", "*.pyc", "truth.py", "bench.py", "figures.py")
 
 
@@ -64,7 +65,12 @@ class ExportError(ValueError):
     pass
 
 
-def export_student(dest: Path, lesson_ids=None) -> Path:
+def export_student(dest: Path, lesson_ids=None, truth: bool = False) -> Path:
+    """Write the student pack to ``dest`` (which must be empty or absent). ``truth``: keep the
+    optics and the lessons' truth.py instead of the recorded answers — for the Gradescope
+    bundle, which the instructor uploads and no student sees: its grader computes the truth,
+    as ``playground grade`` does, so a table larger than asked for is judged, not warned
+    about."""
     dest = Path(dest)
     if dest.exists() and any(dest.iterdir()):
         raise ExportError(f"{dest} exists and is not empty; choose a new folder (nothing was "
@@ -81,10 +87,12 @@ def export_student(dest: Path, lesson_ids=None) -> Path:
         if lesson_ids and lesson.id not in lesson_ids:
             continue
         mine = dest / "lessons" / lesson.path.name
-        shutil.copytree(lesson.path, mine, ignore=shutil.ignore_patterns(*LESSON_LEFT_OUT))
-        (mine / "truth.py").write_text(answers.stub_source(lesson), encoding="utf-8")
-        recording.record(lesson, mine / "reference" / answers.FILE)
-    for part in TRUTH:
+        left_out = [p for p in LESSON_LEFT_OUT if not (truth and p == "truth.py")]
+        shutil.copytree(lesson.path, mine, ignore=shutil.ignore_patterns(*left_out))
+        if not truth:
+            (mine / "truth.py").write_text(answers.stub_source(lesson), encoding="utf-8")
+            recording.record(lesson, mine / "reference" / answers.FILE)
+    for part in TRUTH if not truth else []:
         (dest / part).unlink(missing_ok=True)
     chosen = [l for l in lessons.all_lessons() if not lesson_ids or l.id in lesson_ids]
     rows = "\n".join(f"| {l.order} | `{l.id}`: {l.title} | {l.meta.get('summary', '')} |"

@@ -99,7 +99,7 @@ def layout(folder: Path, lessons: list) -> tuple[dict, list[str]]:
 
 def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
                   timeout: float | None, sandboxed: bool = True,
-                  shader_seed: Path | None = None) -> list[dict]:
+                  shader_seed: Path | None = None, flip: bool = False) -> list[dict]:
     """All lessons of one student in one grade child; a verdict per lesson, always.
     ``sandboxed``: bubblewrap for the student's Python and for the grade child (False: plain
     processes, for ``--no-sandbox`` — results without integrity). ``shader_seed``: a Mesa shader
@@ -116,7 +116,7 @@ def grade_student(student: str, folder: Path, lessons: list, out_dir: Path,
             todo.append(lesson)
     if todo:
         verdicts.update(_run_child(student, sources, todo, out_dir, timeout, bool(sandboxed),
-                                   shader_seed))
+                                   shader_seed, flip))
     for v in verdicts.values():
         v["notes"] = [display_name(n) for n in notes]     # shown in the report and the console
         # the folder name exactly (a str with surrogate escapes if it is not UTF-8: the HTML
@@ -184,7 +184,8 @@ def _lines(stream, out: queue.Queue) -> None:
     out.put(None)
 
 
-def _run_child(student, sources, todo, out_dir, timeout, sandboxed, shader_seed=None) -> dict:
+def _run_child(student, sources, todo, out_dir, timeout, sandboxed, shader_seed=None,
+               flip=False) -> dict:
     t0 = time.monotonic()
     limit = timeout or sum(l.time_limit + 30 for l in todo)
     work = Path(tempfile.mkdtemp(prefix="playground-grade-"))
@@ -199,7 +200,8 @@ def _run_child(student, sources, todo, out_dir, timeout, sandboxed, shader_seed=
         if uid is not None:
             os.chown(work / "out", uid, uid)
         job = {"student_dir": str(work / "in"), "out_dir": str(work / "out"),
-               "lessons": [l.id for l in todo], "nproc": sandbox.NPROC if uid else None}
+               "lessons": [l.id for l in todo], "nproc": sandbox.NPROC if uid else None,
+               "flip": bool(flip)}
         proc = _start_grade_child(work, job, sandboxed, uid, shader_seed)
         errors = frames.Tail(proc.stderr, 4000)
         lines: queue.Queue = queue.Queue()
@@ -325,9 +327,11 @@ NO_SANDBOX = ("WARNING: graded with --no-sandbox: the students' code ran as plai
 
 
 def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
-          timeout: float | None = None, sandboxed: bool = True) -> list[dict]:
+          timeout: float | None = None, sandboxed: bool = True, flip: bool = False) -> list[dict]:
     """Grade every student folder in ``submissions`` into ``results``. ``sandboxed=False``
-    (``--no-sandbox``) runs without bubblewrap, loudly: see :data:`NO_SANDBOX`."""
+    (``--no-sandbox``) runs without bubblewrap, loudly: see :data:`NO_SANDBOX`. ``flip``: add
+    NVIDIA FLIP to the pictures of failed images (``--flip``; off by default: it informs and
+    never decides, and it is the largest cost of a wrong submission's check)."""
     if sandboxed and (why := bwrap.problem()):
         raise GradeError(f"cannot grade: {why} Student code must run in a sandbox; to grade "
                          "anyway, without any isolation, pass --no-sandbox.")
@@ -368,7 +372,7 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
             try:
                 vs = grade_student(student, submissions / student, chosen,
                                    staging / "students" / ids[student], timeout, sandboxed,
-                                   seed)
+                                   seed, flip)
             except OSError as exc:           # a lesson folder or file inside it unreadable
                 where = Path(exc.filename or student)
                 if where.is_relative_to(submissions):

@@ -31,7 +31,7 @@ def main(job_path: str) -> int:
         lesson = lessons.get(lesson_id)
         verdict = checker.check(lesson, Path(job["student_dir"]) / lesson_id,
                                 Path(job["out_dir"]) / lesson_id, started=sandbox.Remote(runs),
-                                pictures="failed")
+                                pictures="failed", with_flip=bool(job.get("flip")))
         sys.stdout.write(json.dumps(verdict.to_dict(), default=str) + "\n")
         sys.stdout.flush()
     return 0

@@ -1,0 +1,24 @@
+"""`playground bench --frames` measures what it says (its figures are not asserted: no timed
+tests): every scene of a lesson, ours beside the floor and pyrender, finite, in JSON and Markdown."""
+import json
+
+import numpy as np
+
+from playground import bench
+from playground.checking import lessons
+
+
+def test_frames_measures_every_scene_beside_the_floor(tmp_path):
+    lesson = lessons.get("phong-table")
+    assert bench.frames(size=32, repeats=2, rounds=1, out=tmp_path, lesson_ids=["phong-table"]) == 0
+    data = json.loads((tmp_path / "frames.json").read_text())
+    rows = data["rows"]
+    assert [r["scene"] for r in rows] == list(lesson.scenes)
+    for r in rows:
+        for key in ("ms", "floor_ms", "render_ms", "vs_floor", "render_vs_floor"):
+            assert np.isfinite(r[key]) and r[key] > 0, (r["scene"], key)
+        assert r["passes"] >= 1 and len(r["ms_rounds"]) == 1
+        assert r["pyrender_ms"] is None or r["fps_vs_pyrender"] > 0
+    assert data["info"]["size"] == 32 and "renderer" in data["info"]
+    table = (tmp_path / "frames.md").read_text()
+    assert all(f"| {s} |" in table for s in lesson.scenes)
