@@ -195,6 +195,85 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
     return 0 if all(np.isfinite(r["ms"]) for r in rows) else 1
 
 
+def _fit(xs, ys) -> tuple[float, float]:
+    """Least-squares ms = a + b·x: (a, b)."""
+    import numpy as np
+    b, a = np.polyfit(np.asarray(xs, float), np.asarray(ys, float), 1)
+    return float(a), float(b)
+
+
+def scaling(lesson_id: str = "phong-table", scene: str = "torus_phong_n5", repeats: int = 20,
+            sizes=(128, 256, 512, 1024, 2048), triangles=(1_000, 4_000, 16_000, 64_000, 256_000),
+            out: Path | None = None) -> dict:
+    """How a frame's time grows, ours beside the floor: against resolution (the scene at
+    ``sizes``², fitted ms = fixed + ns·pixels, with a 1×1 frame measured apart) and against
+    triangles (the scene's shape re-tessellated to about ``triangles`` at 256²: fixed +
+    µs·triangle)."""
+    import copy
+    import json
+    from .checking import sandbox
+    from .checking.submission import Context
+    from .engine import gpu, render as rnd
+    from .engine.passes import Pass, Pipeline, Source, Target
+    lesson = lessons.get(lesson_id)
+    lesson.require_solution("bench --scaling")
+    floor_pipe = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
+                          (Source("floor.frag", FLOOR_FRAG),))
+    ctx = gpu.context()
+    base = lesson.scene(scene)
+    py = [f for f in lesson.student_files if f.endswith(".py")]
+    run_ = sandbox.run(lesson, lesson.solution_dir, [base], py) if py else sandbox.StudentRun()
+    lctx = Context(lesson, lesson.solution_dir, run_, [])
+    build = lesson.module("passes").build
+
+    def measure(sc):
+        passes, target, resources = build(sc, lctx)
+        s = rnd.setup(sc)
+        ft = Target(sc.width, sc.height, target.precision)
+        floor = [Pass(floor_pipe, ft, rnd.gpu_geometry(s.mesh), uniforms=s.uniforms())
+                 for _ in passes]
+        try:
+            _frame(ctx, passes, target, 2)
+            _frame(ctx, floor, ft, 2)
+            pair = [(_frame(ctx, passes, target, 1), _frame(ctx, floor, ft, 1))
+                    for _ in range(repeats)]
+            return statistics.median(p[0] for p in pair), statistics.median(p[1] for p in pair)
+        finally:
+            for obj in [*resources, ft]:
+                obj.release()
+
+    one = measure(_resized(base, 1))
+    by_size = {n: measure(_resized(base, n)) for n in sizes}
+    mesh = base.mesh
+    by_tris = {}
+    for t in triangles:                                 # a sphere or torus: 2·u·v triangles
+        u = max(3, int(round((t / 4) ** 0.5)))
+        sc = copy.deepcopy(_resized(base, 256))
+        key = ("segments", "rings") if mesh.get("kind") == "sphere" else ("segments", "sides")
+        sc.mesh = {**mesh, key[0]: 2 * u, key[1]: u}
+        by_tris[4 * u * u] = measure(sc)
+    res = {"lesson": lesson_id, "scene": scene, "renderer": gpu.info(), "one_pixel_ms": one,
+           "by_size": {str(k): v for k, v in by_size.items()},
+           "by_triangles": {str(k): v for k, v in by_tris.items()}}
+    for i, who in enumerate(("ours", "floor")):
+        a, b = _fit([n * n for n in by_size], [v[i] for v in by_size.values()])
+        res[f"{who}_fixed_ms"], res[f"{who}_ns_per_pixel"] = a, b * 1e6
+        a, c = _fit(list(by_tris), [v[i] for v in by_tris.values()])
+        res[f"{who}_tri_fixed_ms"], res[f"{who}_us_per_triangle"] = a, c * 1e3
+    out = Path(out or Path("out") / "bench")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scaling.json").write_text(json.dumps(res, indent=2))
+    print(f"{lesson_id}/{scene} on {res['renderer'].get('renderer')}: 1×1 frame "
+          f"{one[0]:.2f} ms (floor {one[1]:.2f}); resolution: ours {res['ours_fixed_ms']:.2f} ms + "
+          f"{res['ours_ns_per_pixel']:.1f} ns/pixel, floor {res['floor_fixed_ms']:.2f} ms + "
+          f"{res['floor_ns_per_pixel']:.1f} ns/pixel ({', '.join(f'{n}²' for n in sizes)}); "
+          f"triangles at 256²: ours {res['ours_tri_fixed_ms']:.2f} ms + "
+          f"{res['ours_us_per_triangle']:.3f} µs/triangle, floor {res['floor_tri_fixed_ms']:.2f}"
+          f" ms + {res['floor_us_per_triangle']:.3f} µs/triangle "
+          f"({', '.join(str(k) for k in by_tris)} triangles)")
+    return res
+
+
 def _pyrender_in_worker(lesson_id: str, scene: str, size: int, repeats: int):
     """pyrender's median ms for the scene, measured in a process of its own; None without it."""
     r = subprocess.run([sys.executable, "-m", "playground.bench", "pyrender", lesson_id, scene,

@@ -180,10 +180,25 @@ def cmd_list(a) -> int:
     return 0
 
 
+def _sweep(text: str) -> tuple[str, list]:
+    """``TABLE.KEY=FROM:TO:N`` -> (key, N values evenly from FROM to TO)."""
+    key, sep, rng = text.partition("=")
+    parts = rng.split(":")
+    try:
+        lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+        ok = sep and "." in key and len(parts) == 3 and 2 <= n <= 64
+    except (ValueError, IndexError):
+        ok = False
+    if not ok:
+        raise argparse.ArgumentTypeError(f"{text!r}: write TABLE.KEY=FROM:TO:N with 2 to 64 "
+                                         "values, e.g. material.roughness=0.05:0.5:6")
+    return key, [lo + (hi - lo) * i / (n - 1) for i in range(n)]
+
+
 def cmd_render(a) -> int:
     from .engine import images
     from .checking.submission import render_submission
-    sc = lessons.load_scene(a.scene)
+    sc = lessons.load_scene(a.scene, a.set or ())
     lesson = lessons.get(sc.technique)
     if a.env:
         if "map" not in sc.extra:
@@ -195,13 +210,36 @@ def cmd_render(a) -> int:
         sc.extra["map"]["environment_convention"] = a.env_convention
     if a.size:
         sc.width, sc.height = a.size
-    img = render_submission(lesson, Path(a.submission) if a.submission else
-                            lesson.require_solution("render SCENE (without --submission)"),
-                            [sc])[sc.name]
+    source = Path(a.submission) if a.submission else \
+        lesson.require_solution("render SCENE (without --submission)")
+    if a.sweep:
+        return _render_sweep(a, sc, lesson, source)
+    img = render_submission(lesson, source, [sc])[sc.name]
     images.write(a.output, img)
     print(f"wrote {a.output} ({sc.width}×{sc.height}, lesson {lesson.id})")
     if a.term:
         images.show_in_terminal(img)
+    return 0
+
+
+def _render_sweep(a, sc, lesson, source) -> int:
+    """``render --sweep``: the scene at each value of one key, side by side, labelled."""
+    from .checking.compare import display
+    from .checking.report import side_by_side
+    from .checking.submission import render_submission
+    from .engine import images, scene as scene_mod
+    key, values = a.sweep
+    scenes = []
+    for i, v in enumerate(values):
+        data = scene_mod.apply_settings(sc.to_dict(), [f"{key}={v!r}"], "--sweep")
+        data.pop("name", None)
+        scenes.append(scene_mod.from_dict(data, f"{sc.name}_{i}", sc.path, lesson.scene_tables()))
+    rendered = render_submission(lesson, source, scenes)
+    sheet = side_by_side([(f"{key.split('.')[-1]} = {v:.4g}", display(rendered[s.name]))
+                          for s, v in zip(scenes, values)])
+    images.write(a.output, sheet, encoded=True)
+    print(f"wrote {a.output} ({len(values)} renders of {sc.width}×{sc.height}, {key} from "
+          f"{values[0]:.4g} to {values[-1]:.4g}, lesson {lesson.id})")
     return 0
 
 
@@ -287,6 +325,10 @@ def cmd_bench(a) -> int:
     if a.frames:
         from .bench import frames
         return frames(a.size, a.repeats)
+    if a.scaling:
+        from .bench import scaling
+        scaling()
+        return 0
     if a.grade_throughput:
         from .bench import grade_throughput
         for lesson in lessons.all_lessons():       # its synthetic class is made of solutions
@@ -349,6 +391,11 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("scene")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--submission", help="render with these files instead of the lesson's solution")
+    s.add_argument("--set", action="append", metavar="TABLE.KEY=VALUE",
+                   help="change a scene value (a TOML value, e.g. material.roughness=0.2); "
+                        "repeatable; checked by the scene schema")
+    s.add_argument("--sweep", type=_sweep, metavar="TABLE.KEY=FROM:TO:N",
+                   help="render N values of one key side by side (a contact sheet)")
     s.add_argument("--size", type=_size, metavar="WxH",
                    help="image size in pixels instead of the scene's [output], e.g. 1920x1080")
     s.add_argument("--env", help="a lat-long (2:1) HDR, EXR or PNG environment for scenes with a "
@@ -401,6 +448,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--frames", action="store_true",
                    help="every lesson scene's frame against the floor (rasterising and readback "
                         "alone) and pyrender, side by side")
+    s.add_argument("--scaling", action="store_true",
+                   help="a frame's time against resolution and triangles, ours beside the floor")
     s.add_argument("--size", type=int, default=512, help="--frames: pixels per side")
     s.add_argument("--repeats", type=int, default=40, help="--frames: frames per round")
     s.add_argument("--grade-throughput", action="store_true",

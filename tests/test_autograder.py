@@ -44,10 +44,17 @@ def test_bundle_contents(bundle):
         assert "bubblewrap" in setup
 
 
-def _run(bundle, tmp_path, files_from, **env_extra):
+def _run(bundle, tmp_path, files_from, warm=False, **env_extra):
     root = tmp_path / "autograder"
     with zipfile.ZipFile(bundle) as z:
         z.extractall(root / "source")
+    if warm:                                  # setup.sh's last step, as Gradescope runs it
+        r = subprocess.run([sys.executable, "-m", "playground.grading.autograder", "--warm",
+                            str(root)], capture_output=True, text=True, timeout=300,
+                           env=dict(os.environ, PLAYGROUND_LESSONS=str(root / "source" / "lessons"),
+                                    PYTHONPATH=str(root / "source")))
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert any((root / autograder.WARM_CACHE).rglob("*")), "no shader cache was made"
     shutil.copytree(files_from, root / "submission")
     env = dict(os.environ, AUTOGRADER_ROOT=str(root), AUTOGRADER_PYTHON=sys.executable,
                **env_extra)
@@ -59,7 +66,7 @@ def _run(bundle, tmp_path, files_from, **env_extra):
 
 
 def test_run_autograder_grades_a_correct_submission(bundle, tmp_path):
-    res = _run(bundle, tmp_path, LESSON.solution_dir)
+    res = _run(bundle, tmp_path, LESSON.solution_dir, warm=True)
     assert res["score"] == sum(t["max_score"] for t in res["tests"]) == 12
     for t in res["tests"]:
         assert set(t) >= {"name", "number", "score", "max_score", "output", "visibility", "status"}

@@ -22,3 +22,13 @@ def test_frames_measures_every_scene_beside_the_floor(tmp_path):
     assert data["info"]["size"] == 32 and "renderer" in data["info"]
     table = (tmp_path / "frames.md").read_text()
     assert all(f"| {s} |" in table for s in lesson.scenes)
+
+
+def test_scaling_fits_time_against_pixels_and_triangles(tmp_path):
+    res = bench.scaling(repeats=2, sizes=(16, 32, 48), triangles=(500, 2000), out=tmp_path)
+    assert json.loads((tmp_path / "scaling.json").read_text())["scene"] == res["scene"]
+    assert set(res["by_size"]) == {"16", "32", "48"} and len(res["by_triangles"]) == 2
+    for who in ("ours", "floor"):
+        for key in ("fixed_ms", "ns_per_pixel", "tri_fixed_ms", "us_per_triangle"):
+            assert np.isfinite(res[f"{who}_{key}"]), (who, key)
+    assert all(v[0] > 0 and v[1] > 0 for v in res["by_size"].values())

@@ -134,3 +134,29 @@ def test_repeated_messages_are_said_once(tmp_path):
     images_said = [line for line in r.stdout.splitlines() if "not rendered" in line]
     assert len(images_said) == 1, r.stdout        # once, then "the same as for …"
     assert r.stdout.count("the same as for image: ") == len(lessons.get("phong-table").scenes) - 1
+
+
+def test_render_set_and_sweep(tmp_path):
+    """--set changes a scene value for one render, checked by the schema; --sweep renders one
+    key's values side by side."""
+    scene = lessons.get("torrance-sparrow").path / "scenes" / "torus_m030.toml"
+    assert pg("render", scene, "-o", tmp_path / "a.exr").returncode == 0
+    r = pg("render", scene, "-o", tmp_path / "b.exr", "--set", "material.roughness=0.15",
+           "--set", "lights.0.color=[2.0, 1.0, 1.0]")
+    assert r.returncode == 0, r.stderr
+    a, b = images.read(tmp_path / "a.exr"), images.read(tmp_path / "b.exr")
+    assert a.shape == b.shape and np.abs(a - b).max() > 0.05
+    assert b[..., 0].sum() > 1.5 * b[..., 2].sum()          # the red light shows
+    for bad, says in (("material.roughnes=0.2", "did you mean 'roughness'"),
+                      ("roughness=0.2", "TABLE.KEY=VALUE"),
+                      ("material.roughness=fast", "roughness"),
+                      ("lights.3.color=[1, 1, 1]", "has 1 entries")):
+        r = pg("render", scene, "-o", tmp_path / "c.exr", "--set", bad)
+        assert r.returncode == 2 and says in r.stderr and r.stderr.count("\n") == 1, (bad, r.stderr)
+    assert not (tmp_path / "c.exr").exists()
+    r = pg("render", scene, "-o", tmp_path / "sheet.png", "--sweep", "material.roughness=0.1:0.4:3")
+    assert r.returncode == 0, r.stderr
+    sheet = images.read(tmp_path / "sheet.png")
+    assert 3 * 128 < sheet.shape[1] < 3 * 128 + 20 and sheet.shape[0] > 128
+    r = pg("render", scene, "-o", tmp_path / "s2.png", "--sweep", "material.roughness=0.1:0.4")
+    assert r.returncode == 2 and "FROM:TO:N" in r.stderr

@@ -64,8 +64,13 @@ class Lesson:
     def solution_dir(self) -> Path:
         return self.path / "solution"
 
-    def scene(self, name: str) -> scene_mod.Scene:
-        return scene_mod.load(self.path / "scenes" / f"{name}.toml", self.scene_tables())
+    def scene(self, name: str, validate: bool = True) -> scene_mod.Scene:
+        """Scene ``name`` of the lesson, validated against its schema; ``validate=False`` skips
+        that (it imports the lesson's passes.py, i.e. the GL stack) for a caller that only
+        hands the scene on and whose check validates it anyway (the student's child, started
+        before anything heavy is imported)."""
+        path = self.path / "scenes" / f"{name}.toml"
+        return scene_mod.load(path, self.scene_tables() if validate else None)
 
     def scene_tables(self) -> dict:
         """The scene tables and keys this lesson adds to the schema (``SCENE_TABLES`` in its
@@ -150,9 +155,10 @@ def load(path: Path) -> Lesson:
                   imports=tuple(meta.get("imports", ["numpy"])), meta=meta)
 
 
-def load_scene(path) -> "scene_mod.Scene":
+def load_scene(path, settings=()) -> "scene_mod.Scene":
     """Any scene file (a lecturer's own, a figure's), validated against the schema of the lesson
-    it names: unknown tables and keys, wrong types and values are errors (SceneError)."""
+    it names: unknown tables and keys, wrong types and values are errors (SceneError).
+    ``settings``: ``table.key=value`` changes applied first (``--set``), validated the same."""
     name = scene_mod.technique(path)
     if not isinstance(name, str):
         raise scene_mod.SceneError(f"{path}: needs 'technique = \"<lesson id>\"' naming the "
@@ -161,7 +167,11 @@ def load_scene(path) -> "scene_mod.Scene":
         lesson = get(name)
     except LessonError as exc:
         raise scene_mod.SceneError(f"{path}: technique = {name!r}: {exc}") from None
-    return scene_mod.load(path, lesson.scene_tables())
+    if not settings:
+        return scene_mod.load(path, lesson.scene_tables())
+    data, _ = scene_mod.load_raw(Path(path))
+    data = scene_mod.apply_settings(data, settings)
+    return scene_mod.from_dict(data, Path(path).stem, Path(path), lesson.scene_tables())
 
 
 def all_lessons() -> list[Lesson]:

@@ -96,15 +96,18 @@ def start_for(lesson, submission: Path, sandboxed: bool | None = None):
     py = [f for f in lesson.student_files if f.endswith(".py") and (submission / f).is_file()]
     if not py:
         return None
-    return start(lesson, submission, [lesson.scene(n) for n in lesson.scenes], py, sandboxed)
+    # unvalidated: validating imports the GL stack; the check validates the same files itself
+    scenes = [lesson.scene(n, validate=False) for n in lesson.scenes]
+    return start(lesson, submission, scenes, py, sandboxed)
 
 
 def child_env(**extra) -> dict:
     """This process's environment for a new interpreter that must import this package (the
     unsandboxed child, benchmarks and tests)."""
-    path = [str(PACKAGE_PARENT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)
-                                    if p]
-    return dict(os.environ, PYTHONPATH=os.pathsep.join(path), **extra)
+    env = dict(os.environ, **extra)          # extra may hold PYTHONPATH too (the Gradescope run)
+    path = [str(PACKAGE_PARENT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(path))
+    return env
 
 
 def copy_submission(lesson, submission: Path, dest: Path) -> Path:

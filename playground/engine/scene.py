@@ -89,6 +89,45 @@ def _parse(path: Path) -> tuple[dict, str]:
     return copy.deepcopy(data), text         # callers may change their Scene freely
 
 
+def apply_settings(data: dict, settings, where: str = "--set") -> dict:
+    """A copy of a scene's parsed TOML with ``table.key=value`` settings applied (``--set``):
+    the value is read as TOML (``0.2``, ``[1, 0, 0]``, ``true``, ``"exact"``; a bare word is a
+    string), a numeric part of the path indexes an array (``lights.0.color``). What the keys
+    may be is the schema's to say: the scene is validated after."""
+    data = copy.deepcopy(data)
+    for setting in settings:
+        key, sep, text = str(setting).partition("=")
+        parts = [p.strip() for p in key.split(".")]
+        if not sep or len(parts) < 2 or not all(parts):
+            raise SceneError(f"{where} {setting!r}: write TABLE.KEY=VALUE, e.g. "
+                             "material.roughness=0.2 or lights.0.color=[1, 0.9, 0.8]")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()                  # a bare word: the string itself
+        node = data
+        for i, part in enumerate(parts[:-1]):
+            nxt = parts[i + 1]
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise SceneError(f"{where} {setting!r}: {'.'.join(parts[:i])} has "
+                                     f"{len(node)} entries; {part!r} is not one of them")
+                node = node[int(part)]
+            else:
+                node = node.setdefault(part, [] if nxt.isdigit() else {})
+            if not isinstance(node, (dict, list)):
+                raise SceneError(f"{where} {setting!r}: {'.'.join(parts[:i + 1])} is a value, "
+                                 "not a table")
+        last = parts[-1]
+        if isinstance(node, list):
+            if not last.isdigit() or int(last) >= len(node):
+                raise SceneError(f"{where} {setting!r}: no entry {last!r} to set")
+            node[int(last)] = value
+        else:
+            node[last] = value
+    return data
+
+
 def technique(path) -> str | None:
     """The lesson a scene file names (``technique = "..."``), or None; SceneError if unreadable."""
     return load_raw(Path(path))[0].get("technique")

@@ -25,6 +25,10 @@ apt-get install -y -qq --no-install-recommends python3 python3-venv python3-pip 
     libegl1 libegl-mesa0 libgl1-mesa-dri bubblewrap
 python3 -m venv /autograder/venv
 /autograder/venv/bin/pip install -q /autograder/source
+# compile every lesson's pipelines once into a Mesa shader cache each grading starts from (a
+# cold cache costs a fifth to a third of a check); grading works without it
+PLAYGROUND_LESSONS=/autograder/source/lessons PYTHONPATH=/autograder/source \
+    /autograder/venv/bin/python -m playground.grading.autograder --warm /autograder || true
 """
 
 RUN = """#!/usr/bin/env bash
@@ -60,6 +64,19 @@ def build(out_zip: Path, lesson_ids=None) -> Path:
     return out_zip
 
 
+WARM_CACHE = "mesa-shader-cache"       # under the autograder root, made by setup.sh
+
+
+def warm(root: Path) -> int:
+    """setup.sh's last step: the Mesa shader cache every grading copies privately (the lessons'
+    starters checked once; the fixed-function and probe pipelines are the same for everyone)."""
+    from ..checking import lessons
+    from .grade import warm_shader_cache
+    folder = Path(root) / WARM_CACHE
+    folder.mkdir(parents=True, exist_ok=True)
+    return 0 if warm_shader_cache(lessons.all_lessons(), folder) else 1
+
+
 def run(root: Path) -> int:
     """Grade ``root/submission`` (lesson folders, or one lesson's files at the top when the
     bundle holds a single lesson) into ``root/results/results.json``."""
@@ -81,8 +98,11 @@ def run(root: Path) -> int:
         # bubblewrap where the container allows it; otherwise the container alone isolates
         # the submission, and results.json says so
         why = bwrap.problem()
+        seed = root / WARM_CACHE
         verdicts = grade_student("submission", student, chosen, Path(tmp) / "out", None,
-                                 sandboxed=why is None)
+                                 sandboxed=why is None,
+                                 shader_seed=seed if seed.is_dir() and any(seed.iterdir())
+                                 else None)
     results = gradescope(verdicts, {l.id: l for l in chosen})
     results["output"] += "\nisolation: " + (
         "bubblewrap sandbox" if why is None else
@@ -94,4 +114,6 @@ def run(root: Path) -> int:
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--warm"]:
+        sys.exit(warm(Path(sys.argv[2] if len(sys.argv) > 2 else "/autograder")))
     sys.exit(run(Path(sys.argv[1] if len(sys.argv) > 1 else "/autograder")))
