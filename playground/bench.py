@@ -284,6 +284,48 @@ def _pyrender_in_worker(lesson_id: str, scene: str, size: int, repeats: int):
         return None
 
 
+def watch_latency(saves: int = 20, lesson_id: str = "phong-table") -> int:
+    """Save -> verdict with ``playground watch``: a copy of the solution is watched, its shader
+    saved ``saves`` times (alternating a comment, so the text changes), and the time from each
+    write to the watcher's verdict line is measured (it includes waiting for the save to end)."""
+    import shutil
+    lesson = lessons.get(lesson_id)
+    glsl = next(f for f in lesson.student_files if f.endswith(".frag"))
+    times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        sub = Path(tmp) / "mine"
+        shutil.copytree(lesson.solution_dir, sub)
+        proc = subprocess.Popen([sys.executable, "-m", "playground", "watch", lesson.id,
+                                 str(sub), "-o", str(Path(tmp) / "out"), "--max-runs",
+                                 str(saves + 1)], stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True,
+                                env=dict(os.environ, PYTHONUNBUFFERED="1"))
+        text = (sub / glsl).read_text()
+        try:
+            for i in range(saves + 1):
+                line = proc.stdout.readline()
+                while line and not line.startswith("[watch]"):
+                    line = proc.stdout.readline()
+                if not line:
+                    print("bench: watch ended early")
+                    return 1
+                if i:
+                    times.append(time.perf_counter() - t)
+                if i < saves:
+                    time.sleep(0.3)                       # apart from the previous save
+                    t = time.perf_counter()
+                    (sub / glsl).write_text(text + f"\n// save {i}\n")
+        finally:
+            proc.kill()
+            proc.wait()
+    med = statistics.median(times)
+    print(f"`playground watch {lesson.id}`: save -> verdict median {med:.3f} s, max "
+          f"{max(times):.3f} s over {saves} saves (the file events' wait included); target "
+          f"<= 0.3 s: "
+          f"{'met' if med <= 0.3 else 'NOT met'}")
+    return 0
+
+
 def check_latency(runs: int = 7, lesson_id: str = "phong-table") -> int:
     """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images written)."""
     lesson = lessons.get(lesson_id)

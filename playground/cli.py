@@ -243,6 +243,16 @@ def _render_sweep(a, sc, lesson, source) -> int:
     return 0
 
 
+def cmd_watch(a) -> int:
+    from .watch import watch
+    lesson = lessons.get(a.lesson)
+    if not Path(a.submission).is_dir():
+        raise UsageError(f"{a.submission} is not a folder: pass the folder that holds your "
+                         f"{', '.join(lesson.student_files)}.")
+    return watch(lesson, Path(a.submission), Path(a.output or OUT / "watch" / lesson.id),
+                 print_verdict, a.term, a.max_runs)
+
+
 def cmd_figures(a) -> int:
     from .engine import images
     from .checking.submission import render_submission
@@ -325,6 +335,10 @@ def cmd_bench(a) -> int:
     if a.frames:
         from .bench import frames
         return frames(a.size, a.repeats)
+    if a.watch_latency:
+        from .bench import watch_latency
+        lessons.get(a.lesson or "phong-table").require_solution("bench --watch-latency")
+        return watch_latency(lesson_id=a.lesson or "phong-table")
     if a.scaling:
         from .bench import scaling
         scaling()
@@ -439,6 +453,14 @@ def parser() -> argparse.ArgumentParser:
     s.set_defaults(fn=cmd_bundle)
     s = sub.add_parser("doctor", help="say whether and how this machine can render")
     s.set_defaults(fn=cmd_doctor)
+    s = sub.add_parser("watch", help="check a submission again whenever one of its files is saved")
+    s.add_argument("lesson")
+    s.add_argument("submission")
+    s.add_argument("-o", "--output", help="pictures (default out/watch/LESSON)")
+    s.add_argument("--term", action="store_true",
+                   help="preview the images that do not pass in the terminal")
+    s.add_argument("--max-runs", type=int, help="stop after this many checks (scripts, tests)")
+    s.set_defaults(fn=cmd_watch)
     s = sub.add_parser("bench", help="benchmarks (see the README for the figures)")
     s.add_argument("lesson", nargs="?", help="run the lesson's own benchmark (its bench.py)")
     s.add_argument("--check-latency", action="store_true",
@@ -448,6 +470,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--frames", action="store_true",
                    help="every lesson scene's frame against the floor (rasterising and readback "
                         "alone) and pyrender, side by side")
+    s.add_argument("--watch-latency", action="store_true",
+                   help="save -> verdict of `playground watch` over 20 saves")
     s.add_argument("--scaling", action="store_true",
                    help="a frame's time against resolution and triangles, ours beside the floor")
     s.add_argument("--size", type=int, default=512, help="--frames: pixels per side")

@@ -279,8 +279,10 @@ def _kill(proc) -> None:
 
 def wait(h: Handle) -> StudentRun:
     run = StudentRun()
-    timed_out = not _wait(h.proc, max(0.1, h.timeout - (time.perf_counter() - h.started)))
-    _kill(h.proc)
+    try:
+        timed_out = not _wait(h.proc, max(0.1, h.timeout - (time.perf_counter() - h.started)))
+    finally:
+        _kill(h.proc)                # also on Ctrl-C while waiting: nothing outlives the check
     if h.own_uid is not None:
         release_uid(h.own_uid)
     run.seconds = time.perf_counter() - h.started
