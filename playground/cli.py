@@ -180,6 +180,11 @@ def cmd_list(a) -> int:
     return 0
 
 
+# the names of engine.views.VIEWS, kept here so that the parser imports no GL
+_VIEW_NAMES = ("normals", "view", "n.l", "n.v", "n.h", "h.l", "reflect", "cube-face",
+               "paraboloid-half")
+
+
 def _sweep(text: str) -> tuple[str, list]:
     """``TABLE.KEY=FROM:TO:N`` -> (key, N values evenly from FROM to TO)."""
     key, sep, rng = text.partition("=")
@@ -212,6 +217,11 @@ def cmd_render(a) -> int:
         sc.width, sc.height = a.size
     source = Path(a.submission) if a.submission else \
         lesson.require_solution("render SCENE (without --submission)")
+    if a.view:
+        from .engine.views import view
+        images.write(a.output, view(sc, a.view), encoded=True)
+        print(f"wrote {a.output} (view {a.view} of {sc.name}, {sc.width}×{sc.height})")
+        return 0
     if a.sweep:
         return _render_sweep(a, sc, lesson, source)
     img = render_submission(lesson, source, [sc])[sc.name]
@@ -408,6 +418,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="TABLE.KEY=VALUE",
                    help="change a scene value (a TOML value, e.g. material.roughness=0.2); "
                         "repeatable; checked by the scene schema")
+    s.add_argument("--view", choices=list(_VIEW_NAMES),
+                   help="a debug view of what the scene feeds a shader, per pixel: "
+                        + ", ".join(_VIEW_NAMES))
     s.add_argument("--sweep", type=_sweep, metavar="TABLE.KEY=FROM:TO:N",
                    help="render N values of one key side by side (a contact sheet)")
     s.add_argument("--size", type=_size, metavar="WxH",

@@ -160,3 +160,12 @@ def test_render_set_and_sweep(tmp_path):
     assert 3 * 128 < sheet.shape[1] < 3 * 128 + 20 and sheet.shape[0] > 128
     r = pg("render", scene, "-o", tmp_path / "s2.png", "--sweep", "material.roughness=0.1:0.4")
     assert r.returncode == 2 and "FROM:TO:N" in r.stderr
+
+
+def test_render_a_debug_view(tmp_path):
+    r = pg("render", SCENE, "-o", tmp_path / "n.png", "--view", "normals")
+    assert r.returncode == 0 and "view normals" in r.stdout, r.stderr
+    img = images.read(tmp_path / "n.png")
+    assert img.shape[:2] == (128, 128) and img.max() > 0.2
+    r = pg("render", SCENE, "-o", tmp_path / "x.png", "--view", "tangents")
+    assert r.returncode == 2 and "normals" in r.stderr and not (tmp_path / "x.png").exists()

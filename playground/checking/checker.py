@@ -41,6 +41,21 @@ class Verdict:
     def max_score(self) -> float:
         return float(sum(c.max_score for c in self.checks))
 
+    def _repr_html_(self) -> str:
+        """The verdict as an HTML table (Jupyter shows it): one row per check, its status,
+        points and messages; everything the student's code could have put there escaped."""
+        from html import escape
+        colour = {"pass": "#2e7d32", "warn": "#b26a00", "fail": "#c62828"}
+        rows = "".join(
+            f"<tr><td style='color:{colour.get(c.status, '#000')}'><b>{c.status.upper()}</b>"
+            f"</td><td>{escape(c.name)}</td><td>{c.score:g}/{c.max_score:g}</td><td>"
+            + "<br>".join(escape(m) for m in c.messages) + "</td></tr>" for c in self.checks)
+        head = (f"<b>{escape(self.lesson)}</b>: {'PASS' if self.passed else 'FAIL'}, score "
+                f"{self.score:g}/{self.max_score:g}")
+        notes = "".join(f"<p>{escape(m)}</p>" for m in self.messages)
+        return (f"<div><p>{head}</p>{notes}<table><tr><th></th><th>check</th><th>points</th>"
+                f"<th>what it says</th></tr>{rows}</table></div>")
+
     def to_dict(self) -> dict:
         return {"lesson": self.lesson, "submission": self.submission, "passed": self.passed,
                 "score": self.score, "max_score": self.max_score, "seconds": self.seconds,

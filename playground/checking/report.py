@@ -7,15 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..engine import images
-
-
-def colormap(values: np.ndarray) -> np.ndarray:
-    """Values in [0, 1] -> display RGB with OpenImageIO's perceptual 'magma' map."""
-    import OpenImageIO as oiio
-    v = np.ascontiguousarray(np.clip(np.nan_to_num(values, nan=1.0, posinf=1.0), 0, 1),
-                             dtype=np.float32)[..., None]
-    out = oiio.ImageBufAlgo.color_map(oiio.ImageBuf(v), 0, "magma")
-    return np.asarray(out.get_pixels(oiio.FLOAT)).reshape(v.shape[0], v.shape[1], 3)
+from ..engine.images import colormap
 
 
 @functools.lru_cache(maxsize=64)        # the same few labels on every picture of a check

@@ -52,6 +52,15 @@ def load_latlong(path, convention: str = "playground") -> np.ndarray:
     return to_playground(latlong_image(read(path), path), convention)
 
 
+def colormap(values: np.ndarray) -> np.ndarray:
+    """Values in [0, 1] -> display RGB with OpenImageIO's perceptual 'magma' map."""
+    oiio = _oiio()
+    v = np.ascontiguousarray(np.clip(np.nan_to_num(values, nan=1.0, posinf=1.0), 0, 1),
+                             dtype=np.float32)[..., None]
+    out = oiio.ImageBufAlgo.color_map(oiio.ImageBuf(v), 0, "magma")
+    return np.asarray(out.get_pixels(oiio.FLOAT)).reshape(v.shape[0], v.shape[1], 3)
+
+
 def encode_srgb(linear) -> np.ndarray:
     """Linear radiance -> 8-bit sRGB code values (uint8), clamped to [0, 1] first: the sRGB
     transfer function (IEC 61966-2-1) in numpy, per pixel, which is what OpenImageIO's
