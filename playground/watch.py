@@ -66,13 +66,19 @@ def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False
             if max_runs is not None and runs >= max_runs:
                 return 0 if passed else 1
             changes = None
-            for batch in watchfiles.watch(folder, debounce=DEBOUNCE_MS, step=STEP_MS,
-                                          raise_interrupt=False, recursive=False):
-                names = {Path(p).name for _, p in batch}
-                if names & set(lesson.student_files):
-                    changes = names & set(lesson.student_files)
-                    break
-            else:
-                return 0 if passed else 1          # the watcher stopped (Ctrl-C)
+            try:
+                for batch in watchfiles.watch(folder, debounce=DEBOUNCE_MS, step=STEP_MS,
+                                              raise_interrupt=False, recursive=False):
+                    names = {Path(p).name for _, p in batch}
+                    if names & set(lesson.student_files):
+                        changes = names & set(lesson.student_files)
+                        break
+                else:
+                    return 0 if passed else 1      # the watcher stopped (Ctrl-C)
+            except OSError:
+                if folder.is_dir():
+                    raise
+                show(f"[watch] {folder} is gone (deleted or moved): stopped")
+                return 1
     except KeyboardInterrupt:
         return 0 if passed else 1

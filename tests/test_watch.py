@@ -71,3 +71,17 @@ def test_ctrl_c_stops_watch_cleanly(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_a_watched_folder_that_goes_away_stops_the_watch_in_one_line(tmp_path):
+    sub, proc = _start(tmp_path)
+    seen = []
+    try:
+        _until(proc, "[watch] first check: PASS", seen)
+        shutil.rmtree(sub)
+        rest = proc.communicate(timeout=60)[0]
+        assert proc.returncode == 1 and "is gone (deleted or moved): stopped" in rest, rest
+        assert "Traceback" not in rest
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
