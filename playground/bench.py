@@ -435,6 +435,7 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
 if __name__ == "__main__" and len(sys.argv) == 6 and sys.argv[1] == "pyrender":
     # the pyrender worker of frames(): prints one number, the median ms (nothing without pyrender)
     _lesson = lessons.get(sys.argv[2])
-    _ms = pyrender_frame_ms(_resized(_lesson.scene(sys.argv[3]), int(sys.argv[4])), int(sys.argv[5]))
+    _scene = _resized(_lesson.scene(sys.argv[3]), int(sys.argv[4]))
+    _ms = pyrender_frame_ms(_scene, int(sys.argv[5]))
     if _ms is not None:
         print(_ms)

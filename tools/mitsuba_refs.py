@@ -187,7 +187,8 @@ def _spec_exact(sc):
     def radiance(n, l, v, light):                     # Mitsuba's: F D_modern G / (4 cos β)
         h = brdf.half_vector(l, v)
         ca, cb = np.sum(n * l, 1), np.sum(n * v, 1)
-        g = brdf.smith_beckmann_g1(np.maximum(ca, 0), m) * brdf.smith_beckmann_g1(np.maximum(cb, 0), m)
+        g = brdf.smith_beckmann_g1(np.maximum(ca, 0), m) * \
+            brdf.smith_beckmann_g1(np.maximum(cb, 0), m)
         f = brdf.fresnel_dielectric(np.sum(h * l, 1), eta) * brdf.beckmann(np.sum(n * h, 1), m)
         lit = (ca > 0) & (cb > 0)
         x = np.where(lit, f * g / (4 * np.pi * np.where(lit, cb, 1.0)), 0.0)
@@ -265,7 +266,8 @@ def compare(name) -> dict:
 
 def report() -> str:
     """The comparison as a Markdown table (``tools/mitsuba_refs.py --compare``)."""
-    lines = ["| scene | m | what | pixels | mean | p99 | max | over 2 % |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| scene | m | what | pixels | mean | p99 | max | over 2 % |",
+             "|---|---|---|---|---|---|---|---|"]
     meta = json.loads((OUT / "meta.json").read_text())
     for name, about in meta["scenes"].items():
         m = lessons.get(about["lesson"]).scene(name).material.get("roughness", "mirror")

@@ -307,7 +307,7 @@ def _hashable(x):
     return tuple(_hashable(i) for i in x) if isinstance(x, list) else x
 
 
-# ---- the pack's stub ------------------------------------------------------------------------------
+# ---- the pack's stub -----------------------------------------------------------------------------
 def stub_source(lesson) -> str:
     """The student pack's truth.py for ``lesson``: its constants (hint texts, mistake names) as
     literals, and a :func:`replay` stand-in for every recorded function. ValueError naming what

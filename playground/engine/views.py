@@ -12,17 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from . import render
+from .camera import normalize as _unit
 from .images import colormap
 
 # the six cube faces +X, −X, +Y, −Y, +Z, −Z (the README's order) and the two paraboloid halves
 FACE_COLOURS = np.array([[1, .25, .25], [.5, 0, 0], [.25, 1, .25], [0, .5, 0], [.3, .3, 1],
                          [0, 0, .5]])
 HALF_COLOURS = np.array([[1.0, 0.75, 0.2], [0.2, 0.5, 1.0]])       # front (r_z ≥ 0), back
-
-
-def _unit(v):
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
 
 
 def _vector(v):
@@ -67,7 +63,8 @@ VIEWS = {
     "h.l": ("cos θ = h·l (the Fresnel angle of a microfacet)",
             lambda x: _cosine_colour(_dot(x["h"], x["l"]))),
     "reflect": ("the mirror direction r = 2(n·v)n − v", lambda x: _vector(x["r"])),
-    "cube-face": ("which cube face r looks up (+X, −X, +Y, −Y, +Z, −Z)", lambda x: _face(x["r"])),
+    "cube-face": ("which cube face r looks up (+X, −X, +Y, −Y, +Z, −Z)",
+                  lambda x: _face(x["r"])),
     "paraboloid-half": ("which paraboloid half r looks up (front r_z ≥ 0, back)",
                         lambda x: HALF_COLOURS[(x["r"][..., 2] < 0).astype(int)]),
 }

@@ -146,5 +146,6 @@ def fresnel_rgb(cos_theta, metal):
 
 
 def f0_rgb(metal):
-    """Normal-incidence reflectance F0, shape (3,): ((n − 1)² + k²)/((n + 1)² + k²) per channel."""
+    """Normal-incidence reflectance F0, shape (3,): ((n − 1)² + k²)/((n + 1)² + k²) per
+    channel."""
     return fresnel_rgb(1.0, metal)
