@@ -79,7 +79,24 @@ def cmd_check(a) -> int:
             if "compare" in c.images:
                 print(c.name)
                 show_in_terminal(read(c.images["compare"]))
+    if a.view:
+        write_views(lesson, out_dir or Path(a.output or OUT / "check" / lesson.id), a.view,
+                    a.term and not a.json)
     return 0 if v.passed else 1
+
+
+def write_views(lesson, out_dir: Path, name: str, term: bool = False) -> list[Path]:
+    """Debug view ``name`` of every scene of the lesson, as ``<scene>.view-<name>.png``."""
+    from .engine import images
+    from .engine.views import view
+    written = []
+    for n in lesson.scenes:
+        img = view(lesson.scene(n), name)
+        written.append(images.write(Path(out_dir) / f"{n}.view-{name}.png", img, encoded=True))
+        if term:
+            print(f"{n}: view {name}")
+            images.show_in_terminal(img)
+    return written
 
 
 def cmd_check_all(a) -> int:
@@ -259,8 +276,11 @@ def cmd_watch(a) -> int:
     if not Path(a.submission).is_dir():
         raise UsageError(f"{a.submission} is not a folder: pass the folder that holds your "
                          f"{', '.join(lesson.student_files)}.")
-    return watch(lesson, Path(a.submission), Path(a.output or OUT / "watch" / lesson.id),
-                 print_verdict, a.term, a.max_runs)
+    out_dir = Path(a.output or OUT / "watch" / lesson.id)
+    if a.view:              # the scene's inputs: no save changes them, so drawn once
+        paths = write_views(lesson, out_dir, a.view, a.term)
+        print(f"wrote the {a.view} view of {len(paths)} scenes to {out_dir}/")
+    return watch(lesson, Path(a.submission), out_dir, print_verdict, a.term, a.max_runs)
 
 
 def cmd_figures(a) -> int:
@@ -388,6 +408,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--term", action="store_true", help="show the pictures in the terminal")
     s.add_argument("--no-images", action="store_true", help="write no pictures")
     s.add_argument("--no-flip", action="store_true", help="skip the FLIP perceptual metric")
+    s.add_argument("--view", choices=list(_VIEW_NAMES),
+                   help="also write a debug view of every scene (<scene>.view-NAME.png)")
     s.set_defaults(fn=cmd_check)
     s = sub.add_parser("check-all", help="render and check every lesson's reference solution")
     s.set_defaults(fn=cmd_check_all)
@@ -473,6 +495,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--term", action="store_true",
                    help="preview the images that do not pass in the terminal")
     s.add_argument("--max-runs", type=int, help="stop after this many checks (scripts, tests)")
+    s.add_argument("--view", choices=list(_VIEW_NAMES),
+                   help="write a debug view of every scene once (<scene>.view-NAME.png)")
     s.set_defaults(fn=cmd_watch)
     s = sub.add_parser("bench", help="benchmarks (see the README for the figures)")
     s.add_argument("lesson", nargs="?", help="run the lesson's own benchmark (its bench.py)")

@@ -169,3 +169,16 @@ def test_render_a_debug_view(tmp_path):
     assert img.shape[:2] == (128, 128) and img.max() > 0.2
     r = pg("render", SCENE, "-o", tmp_path / "x.png", "--view", "tangents")
     assert r.returncode == 2 and "normals" in r.stderr and not (tmp_path / "x.png").exists()
+
+
+def test_check_and_watch_write_debug_views(tmp_path):
+    lesson = lessons.get("phong-table")
+    r = pg("check", "phong-table", SOLUTION, "-o", tmp_path / "c", "--view", "n.v")
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "c").glob("*.view-n.v.png")) == \
+        sorted(f"{n}.view-n.v.png" for n in lesson.scenes)
+    r = pg("watch", "phong-table", SOLUTION, "-o", tmp_path / "w", "--view", "normals",
+           "--max-runs", "1")
+    assert r.returncode == 0 and f"normals view of {len(lesson.scenes)} scenes" in r.stdout, \
+        r.stdout + r.stderr
+    assert len(list((tmp_path / "w").glob("*.view-normals.png"))) == len(lesson.scenes)
