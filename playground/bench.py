@@ -105,6 +105,49 @@ def _frame(ctx, passes, target, n: int) -> float:
     return (time.perf_counter() - t) * 1000 / n
 
 
+def _floor_pipeline():
+    from .engine.passes import Pipeline, Source
+    return Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
+                    (Source("floor.frag", FLOOR_FRAG),))
+
+
+def _solution_context(lesson, scenes):
+    """A Context holding what the lesson's solution computes for ``scenes`` (its Python run
+    once, as the checker runs a submission's)."""
+    from .checking import sandbox
+    from .checking.submission import Context
+    py = [f for f in lesson.student_files if f.endswith(".py")]
+    run_ = sandbox.run(lesson, lesson.solution_dir, scenes, py) if py else sandbox.StudentRun()
+    return Context(lesson, lesson.solution_dir, run_, [])
+
+
+def _ours_and_floor(ctx, lesson, lctx, sc, repeats: int, rounds: int = 1):
+    """(ours, floor): per round the median ms of ``repeats`` frames of the scene's passes and
+    of the floor (same mesh, camera, target format, readback and pass count, constant colour),
+    interleaved frame by frame after a warm-up; everything released after."""
+    from .engine import render as rnd
+    from .engine.passes import Pass, Target
+    passes, target, resources = lesson.module("passes").build(sc, lctx)
+    s = rnd.setup(sc)
+    floor_target = Target(sc.width, sc.height, target.precision)
+    floor = [Pass(_floor_pipeline(), floor_target, rnd.gpu_geometry(s.mesh),
+                  uniforms=s.uniforms()) for _ in passes]
+    try:
+        _frame(ctx, passes, target, 2)
+        _frame(ctx, floor, floor_target, 2)                       # warm-up: compile, upload
+        ours, base = [], []
+        for _ in range(rounds):
+            pair = [(_frame(ctx, passes, target, 1), _frame(ctx, floor, floor_target, 1))
+                    for _ in range(repeats)]
+            ours.append(statistics.median(p[0] for p in pair))
+            base.append(statistics.median(p[1] for p in pair))
+        return ours, base, len(passes)
+    finally:
+        transient = {id(p.geometry): p.geometry for p in passes if p.geometry.transient}
+        for obj in [*resources, floor_target, *transient.values()]:
+            obj.release()
+
+
 def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None = None,
            lesson_ids=None) -> int:
     """Every lesson scene's frame against the floor and pyrender, side by side in one run.
@@ -119,12 +162,7 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
     import json
     import platform
     import numpy as np
-    from .checking import sandbox
-    from .checking.submission import Context
-    from .engine import gpu, render as rnd
-    from .engine.passes import Pass, Pipeline, Source, Target
-    floor_pipe = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
-                          (Source("floor.frag", FLOOR_FRAG),))
+    from .engine import gpu
     ctx = gpu.context()
     rows = []
     for lesson in lessons.all_lessons():
@@ -132,37 +170,17 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
             continue
         lesson.require_solution("bench --frames")
         scenes = [_resized(lesson.scene(n), size) for n in lesson.scenes]
-        py = [f for f in lesson.student_files if f.endswith(".py")]
-        run_ = sandbox.run(lesson, lesson.solution_dir, scenes, py) if py else sandbox.StudentRun()
-        lctx = Context(lesson, lesson.solution_dir, run_, [])
-        build, render_fn = lesson.module("passes").build, lesson.hook("render")
+        lctx = _solution_context(lesson, scenes)
+        render_fn = lesson.hook("render")
         for sc in scenes:
-            passes, target, resources = build(sc, lctx)
-            s = rnd.setup(sc)
-            floor_target = Target(size, size, target.precision)
-            floor = [Pass(floor_pipe, floor_target, rnd.gpu_geometry(s.mesh), uniforms=s.uniforms())
-                     for _ in passes]
-            try:
-                _frame(ctx, passes, target, 2)
-                _frame(ctx, floor, floor_target, 2)               # warm-up: compile, upload
-                ours, base = [], []
-                for _ in range(rounds):
-                    pair = [(_frame(ctx, passes, target, 1), _frame(ctx, floor, floor_target, 1))
-                            for _ in range(repeats)]
-                    ours.append(statistics.median(p[0] for p in pair))
-                    base.append(statistics.median(p[1] for p in pair))
-            finally:
-                for obj in [*resources, floor_target,
-                            *{id(p.geometry): p.geometry for p in passes
-                              if p.geometry.transient}.values()]:
-                    obj.release()
+            ours, base, n_passes = _ours_and_floor(ctx, lesson, lctx, sc, repeats, rounds)
             times = []
             for _ in range(max(3, repeats // 4)):
                 t = time.perf_counter()
                 render_fn(sc, lctx)
                 times.append((time.perf_counter() - t) * 1000)
             py_ms = _pyrender_in_worker(lesson.id, sc.name, size, repeats)
-            row = {"lesson": lesson.id, "scene": sc.name, "passes": len(passes),
+            row = {"lesson": lesson.id, "scene": sc.name, "passes": n_passes,
                    "ms": statistics.median(ours), "ms_rounds": ours,
                    "floor_ms": statistics.median(base), "floor_rounds": base,
                    "render_ms": statistics.median(times), "pyrender_ms": py_ms}
@@ -211,36 +229,16 @@ def scaling(lesson_id: str = "phong-table", scene: str = "torus_phong_n5", repea
     µs·triangle)."""
     import copy
     import json
-    from .checking import sandbox
-    from .checking.submission import Context
-    from .engine import gpu, render as rnd
-    from .engine.passes import Pass, Pipeline, Source, Target
+    from .engine import gpu
     lesson = lessons.get(lesson_id)
     lesson.require_solution("bench --scaling")
-    floor_pipe = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),
-                          (Source("floor.frag", FLOOR_FRAG),))
     ctx = gpu.context()
     base = lesson.scene(scene)
-    py = [f for f in lesson.student_files if f.endswith(".py")]
-    run_ = sandbox.run(lesson, lesson.solution_dir, [base], py) if py else sandbox.StudentRun()
-    lctx = Context(lesson, lesson.solution_dir, run_, [])
-    build = lesson.module("passes").build
+    lctx = _solution_context(lesson, [base])
 
     def measure(sc):
-        passes, target, resources = build(sc, lctx)
-        s = rnd.setup(sc)
-        ft = Target(sc.width, sc.height, target.precision)
-        floor = [Pass(floor_pipe, ft, rnd.gpu_geometry(s.mesh), uniforms=s.uniforms())
-                 for _ in passes]
-        try:
-            _frame(ctx, passes, target, 2)
-            _frame(ctx, floor, ft, 2)
-            pair = [(_frame(ctx, passes, target, 1), _frame(ctx, floor, ft, 1))
-                    for _ in range(repeats)]
-            return statistics.median(p[0] for p in pair), statistics.median(p[1] for p in pair)
-        finally:
-            for obj in [*resources, ft]:
-                obj.release()
+        ours, floor, _ = _ours_and_floor(ctx, lesson, lctx, sc, repeats)
+        return ours[0], floor[0]
 
     one = measure(_resized(base, 1))
     by_size = {n: measure(_resized(base, n)) for n in sizes}

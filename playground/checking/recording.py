@@ -6,16 +6,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import answers, checker, lessons
+from . import answers, checker, lessons, mutants
 
 
 def corpus(lesson) -> list[Path]:
-    """The submissions the answers are recorded from."""
-    subs = [lesson.solution_dir, lesson.path / "starter"]
-    tests = lessons.REPO / "tests" / "submissions" / lesson.id
-    if tests.is_dir():
-        subs += sorted(p for p in tests.iterdir() if p.is_dir())
-    return [p for p in subs if p.is_dir()]
+    """The submissions the answers are recorded from: those ``playground mutants`` runs."""
+    return [e.folder for e in mutants.entries(lesson) if e.folder.is_dir()]
 
 
 def record(lesson, dest: Path) -> Path:
