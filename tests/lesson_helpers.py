@@ -140,10 +140,17 @@ def submission_tests(lesson, submissions: Path, verdict, *, numeric, wrong, corr
         v = verdict(submissions / name)
         assert v.passed, failures(v)
 
+    @pytest.mark.parametrize("scene", lesson.scenes)
+    def test_every_scene_fails_for_a_wrong_submission(scene):
+        """No scene is there for nothing: its image check fails for at least one modelled
+        mistake (a scene that discriminates nothing is replaced). That the starter fails every
+        check is tests/test_energy.py's, for every lesson."""
+        assert any(not get(verdict(submissions / w), f"image: {scene}").passed for w in wrong)
+
     return {f.__name__: f for f in (
         test_every_submission_is_listed, test_submission_differs_from_solution_in_one_file,
         test_reference_solution_passes, test_starter_fails, test_image_hint,
-        test_correct_submission_passes)}
+        test_correct_submission_passes, test_every_scene_fails_for_a_wrong_submission)}
 
 
 # --- broken copies of the reference solution ----------------------------------------------------

@@ -102,21 +102,6 @@ def test_no_guard_band_shows_at_the_seam():
     assert get(v, "image: cube_edge").passed
 
 
-def test_every_scene_fails_for_a_wrong_submission():
-    """No scene is there for nothing: each one's image check fails for at least one of the
-    lesson's modelled mistakes (a scene that discriminates nothing would be replaced)."""
-    for scene in LESSON.scenes:
-        caught = [n for n in WRONG if not get(verdict(SUBMISSIONS / n), f"image: {scene}").passed]
-        assert caught, scene
-
-
-def test_starter_fails_every_check():
-    """The untouched starter scores nothing: every check, numeric and image, fails."""
-    v = verdict(LESSON.path / "starter")
-    assert v.score == 0
-    assert [c.name for c in v.checks if c.passed] == []
-
-
 def test_subtle_mistakes_fail_their_map_check_only():
     """Mistakes confined to the rim, one sample count or one size pass every image (too small to
     see, or a size no scene uses): only the map check, with its probes and rim texels, sees them."""

@@ -113,18 +113,7 @@ def test_analytic_shader_really_ignores_the_tables():
     assert "u_roughness" in code and "u_eta" in code
 
 
-# --- issue 11: the starter fails everything, every scene discriminates, probes vary every input -
-
-def test_starter_fails_every_check():
-    v = verdict(LESSON.path / "starter")
-    assert not [c.name for c in v.checks if c.passed]
-
-
-def test_every_scene_fails_for_some_wrong_submission():
-    """A scene that no modelled mistake fails discriminates nothing and is replaced."""
-    blind = [name for name in LESSON.scenes
-             if all(get(verdict(SUBMISSIONS / w), f"image: {name}").passed for w in WRONG)]
-    assert not blind
+# --- issue 11: the probes vary every input (the starter and the scenes: lesson_helpers) -------
 
 
 def test_probes_vary_every_input():

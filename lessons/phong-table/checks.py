@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from playground.checking.answers import model as model_of
-from playground.checking.diagnosis import name_mistake
+from playground.checking.diagnosis import name_mistake, probe_message
 from playground.checking.submission import Check, messages, numeric_check
 from playground.engine import render as rnd
 
@@ -120,24 +120,22 @@ def _shader_messages(ctx) -> list[str]:
         exponent, size = PROBE_SHADER[model]
         mat = {**PROBE_MATERIAL, "exponent": exponent}
         truth = shade_truth(n, l, v, model, table, mat)
-        diff = np.abs(out - truth).max(axis=1)
-        if diff.max() <= SHADER_TOL:
-            continue
-        preds: dict = {}
-        for name in SHADER_MISTAKES:
-            pred = model_of(shade_truth, n, l, v, model, table, mat, name)
-            if pred is not None:
-                preds.setdefault(SHADER_MISTAKES[name].format(size=size), []).append(pred)
-        found = name_mistake(out, preds, SHADER_BOUND, diff.max())
-        if found:
-            msgs.append(f"phong.frag ({model}): {found[0]}")
-            continue
-        i = int(np.argmax(diff))
-        msgs.append(f"phong.frag ({model}): at {where(i)} yours is {np.round(out[i], 4)}, "
-                    f"expected {np.round(truth[i], 4)} (largest error {diff.max():.3g}, "
-                    f"tolerance {SHADER_TOL:g}; {int((diff > SHADER_TOL).sum())} of {len(diff)} "
-                    f"test inputs are off; table of {size} entries, exponent {exponent:g}, "
-                    f"light colour {PROBE_MATERIAL['light_color']}).")
+
+        def mistakes():
+            preds: dict = {}
+            for name in SHADER_MISTAKES:
+                pred = model_of(shade_truth, n, l, v, model, table, mat, name)
+                if pred is not None:
+                    preds.setdefault(SHADER_MISTAKES[name].format(size=size), []).append(pred)
+            return preds
+        msg, _ = probe_message(out, truth, SHADER_TOL, SHADER_BOUND, mistakes, lambda i, diff: (
+            f"at {where(i)} yours is {np.round(out[i], 4)}, expected {np.round(truth[i], 4)} "
+            f"(largest error {diff.max():.3g}, tolerance {SHADER_TOL:g}; "
+            f"{int((diff > SHADER_TOL).sum())} of {len(diff)} test inputs are off; table of "
+            f"{size} entries, exponent {exponent:g}, light colour "
+            f"{PROBE_MATERIAL['light_color']})."))
+        if msg:
+            msgs.append(f"phong.frag ({model}): {msg}")
     return msgs
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from playground.checking.answers import model as model_of
-from playground.checking.diagnosis import name_mistake
+from playground.checking.diagnosis import name_mistake, probe_message
 from playground.checking.submission import Check, StudentError, messages, numeric_check
 from playground.engine import render as rnd
 from playground.engine.camera import normalize
@@ -136,23 +136,20 @@ def _shader_messages(ctx) -> list[str]:
                         "of a zero vector (l = -v has no half vector) or a division by zero?")
             continue
         truth = shade_truth(n, l, v, t1, t2, PROBE_MATERIAL)
-        diff = np.abs(got - truth).max(axis=1)
-        if diff.max() <= SHADER_TOL:
-            continue
-        preds = {}
-        for name, hint in SHADER_MISTAKES.items():
-            preds.setdefault(hint.format(sizes=_sizes(t1, t2)), []).append(
-                shade_truth(n, l, v, t1, t2, PROBE_MATERIAL, name))
-        found = name_mistake(got, preds, SHADER_BOUND, diff.max())
-        if found:
-            msgs.append(f"ts.frag: {found[0]}")
-            continue
-        i = int(np.argmax(diff))
-        msgs.append(f"ts.frag ({label}): at {_where(n, l, v, i)} yours is {np.round(got[i], 4)}, "
-                    f"expected {np.round(truth[i], 4)} (largest error {diff.max():.3g}, tolerance "
-                    f"{SHADER_TOL:g}; {int((diff > SHADER_TOL).sum())} of {len(diff)} test "
-                    f"inputs are off; light colour {PROBE_MATERIAL['light_color']}, k_s "
-                    f"{PROBE_MATERIAL['specular']}).")
+
+        def mistakes():
+            preds: dict = {}
+            for name, hint in SHADER_MISTAKES.items():
+                preds.setdefault(hint.format(sizes=_sizes(t1, t2)), []).append(
+                    shade_truth(n, l, v, t1, t2, PROBE_MATERIAL, name))
+            return preds
+        msg, named = probe_message(got, truth, SHADER_TOL, SHADER_BOUND, mistakes, lambda i, diff: (
+            f"at {_where(n, l, v, i)} yours is {np.round(got[i], 4)}, expected "
+            f"{np.round(truth[i], 4)} (largest error {diff.max():.3g}, tolerance {SHADER_TOL:g}; "
+            f"{int((diff > SHADER_TOL).sum())} of {len(diff)} test inputs are off; light colour "
+            f"{PROBE_MATERIAL['light_color']}, k_s {PROBE_MATERIAL['specular']})."))
+        if msg:     # a named mistake once for all runs; numbers with the run they come from
+            msgs.append(f"ts.frag: {msg}" if named else f"ts.frag ({label}): {msg}")
     return msgs
 
 

@@ -29,6 +29,19 @@ def name_mistake(got, candidates: dict, bound: float, truth_err: float):
     return errs[0][1], errs[0][0]
 
 
+def probe_message(got, truth, tol: float, bound: float, mistakes, numbers):
+    """What a probe of a student's shader says, as (message, whether it names a mistake):
+    (None, False) when every row of ``got`` is within ``tol`` of ``truth``; else the hint of the
+    one modelled mistake that explains it (:func:`name_mistake`; ``mistakes()`` gives the
+    candidates, asked for only then), else ``numbers(i, diff)`` — the numbers of the worst row
+    ``i``, ``diff`` each row's max error."""
+    diff = np.abs(np.asarray(got, dtype=np.float64) - truth).max(axis=-1)
+    if diff.max() <= tol:
+        return None, False
+    found = name_mistake(got, mistakes(), bound, float(diff.max()))
+    return (found[0], True) if found else (numbers(int(np.argmax(diff)), diff), False)
+
+
 def combine_material(mat: dict, diff, spec, mistake=None) -> np.ndarray:
     """ambient + light colour · (k_d · diffuse + k_s · specular), (N, 3) float64, for
     ``mat`` (ambient, diffuse, specular, light_color) and per-row ``diff``/``spec`` factors —
