@@ -96,7 +96,7 @@ def student_module(folder: Path, filename: str):
 
 
 def submission_tests(lesson, submissions: Path, verdict, *, numeric, wrong, correct, image_hints,
-                     starter_hint) -> dict:
+                     starter_hint, hints=None) -> dict:
     """The tests every lesson's suite of realistic submissions has, as ``{name: test function}``.
 
     A test module puts them among its globals (``globals().update(...)``), so pytest collects them
@@ -104,7 +104,9 @@ def submission_tests(lesson, submissions: Path, verdict, *, numeric, wrong, corr
     ``submissions`` the folder of submissions, ``verdict`` the module's cached check, ``numeric``
     the lesson's numeric checks, ``wrong`` / ``correct`` the wrong and correct submissions by name,
     ``image_hints`` (submission, image check, a word of its hint) and ``starter_hint``
-    (check, a word of its hint) for what the untouched starter is told.
+    (check, a word of its hint) for what the untouched starter is told; ``hints`` (name ->
+    (the one numeric check that must fail, a word of its hint)) for a lesson whose wrong
+    submissions each fail one numeric check.
     """
     names = sorted(set(wrong) | set(correct))
 
@@ -147,10 +149,23 @@ def submission_tests(lesson, submissions: Path, verdict, *, numeric, wrong, corr
         check is tests/test_energy.py's, for every lesson."""
         assert any(not get(verdict(submissions / w), f"image: {scene}").passed for w in wrong)
 
-    return {f.__name__: f for f in (
-        test_every_submission_is_listed, test_submission_differs_from_solution_in_one_file,
-        test_reference_solution_passes, test_starter_fails, test_image_hint,
-        test_correct_submission_passes, test_every_scene_fails_for_a_wrong_submission)}
+    @pytest.mark.parametrize("name", sorted(hints or {}))
+    def test_wrong_submission_fails_with_fitting_hint(name):
+        check_name, keyword = hints[name]
+        v = verdict(submissions / name)
+        c = get(v, check_name)
+        assert not v.passed and not c.passed
+        assert c.messages and any(keyword in m for m in c.messages), c.messages
+        # One mistake in one place: the other numeric checks still pass, so the student looks
+        # where the mistake is.
+        others = {n: get(v, n).messages for n in numeric if n != check_name and not get(v, n).passed}
+        assert not others, others
+
+    tests = [test_every_submission_is_listed, test_submission_differs_from_solution_in_one_file,
+             test_reference_solution_passes, test_starter_fails, test_image_hint,
+             test_correct_submission_passes, test_every_scene_fails_for_a_wrong_submission]
+    return {f.__name__: f for f in tests + ([test_wrong_submission_fails_with_fitting_hint]
+                                           if hints else [])}
 
 
 # --- broken copies of the reference solution ----------------------------------------------------

@@ -63,18 +63,9 @@ verdict = Verdicts(LESSON).get
 
 globals().update(submission_tests(LESSON, SUBMISSIONS, verdict, numeric=NUMERIC,
                                   wrong={**WRONG, BOTH_TABLES: None}, correct=CORRECT,
-                                  image_hints=IMAGE_HINTS, starter_hint=("dielectric", "expected")))
+                                  image_hints=IMAGE_HINTS, hints=WRONG,
+                                  starter_hint=("dielectric", "expected")))
 
-
-@pytest.mark.parametrize("name", sorted(WRONG))
-def test_wrong_submission_fails_with_fitting_hint(name):
-    check_name, keyword = WRONG[name]
-    v = verdict(SUBMISSIONS / name)
-    c = get(v, check_name)
-    assert not c.passed
-    assert c.messages and any(keyword in m for m in c.messages), c.messages
-    others = {n: get(v, n).messages for n in NUMERIC if n != check_name and not get(v, n).passed}
-    assert not others, others
 
 
 def test_one_polarisation_is_named_in_both_tables():
@@ -164,37 +155,3 @@ def test_the_two_variants_differ_where_fresnel_says():
     h, w = diff.shape
     centre, rim = diff[h // 2 - 3:h // 2 + 3, w // 2 - 3:w // 2 + 3].mean(), diff.max()
     assert centre < 0.1 * rim
-
-
-def test_irradiance_map_is_exact_for_a_white_furnace_and_close_to_the_full_sum():
-    """Ld's irradiance: a constant environment L gives E/π = L within 0.05 % (the cube's exact
-    solid angles sum to 4π, the cosine lobe to π); the 2 × 2 grouping stays within 0.2 % of the
-    texel-by-texel sum for the scenes' environment, soft sun included."""
-    truth = LESSON.module("truth")
-    white = truth._irradiance(np.full((6, 32, 32, 3), 2.5, np.float32), 8, truth.GROUP)
-    assert np.abs(white / 2.5 - 1).max() < 5e-4       # the horizon cuts texels: 1.5e-4 at 32²
-    radiance, irradiance = truth.environment_cubes(64, 16)
-    assert np.isfinite(radiance).all() and radiance.min() >= 0
-    full = truth._irradiance(radiance, 16, 1)
-    assert np.abs(irradiance / full - 1).max() < 0.002
-
-
-def test_soft_sun_keeps_the_suns_power():
-    """The scenes' sun: the default's power (radiance 500 over a 1.5° disk) spread into a
-    σ = 2.5° lobe, and no trace of the old disk: within 15° of the sun both environments hold
-    the same light (Monte Carlo, 400 000 directions; the old disk is 1 % of them)."""
-    from playground.optics import environment as E
-    truth = LESSON.module("truth")
-    rng = np.random.default_rng(3)
-    cos_max = np.cos(np.radians(15))
-    z = rng.uniform(cos_max, 1.0, 400_000)              # uniform in solid angle on the cap
-    phi = rng.uniform(0, 2 * np.pi, len(z))
-    s = E.SUN_DIRECTION
-    a = np.cross(s, [0.0, 1.0, 0.0])
-    a /= np.linalg.norm(a)
-    b = np.cross(s, a)
-    r = np.sqrt(1 - z * z)
-    d = z[:, None] * s + (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
-    soft, default = truth._soft_sun_environment(d), E.default_environment(d)
-    assert np.allclose(soft.mean(axis=0), default.mean(axis=0), rtol=0.05)
-    assert soft.max() < 0.25 * E.SUN_RADIANCE.max()

@@ -196,3 +196,37 @@ def test_mesh_instances_and_scene_extras():
                           "map": {"kind": "cube", "res": 8}}, "x")
     assert sc.extra == {"map": {"kind": "cube", "res": 8}}
     assert scene.from_dict(sc.to_dict(), "x").extra == sc.extra
+
+
+def test_irradiance_of_a_white_furnace_and_against_the_texel_by_texel_sum():
+    """A constant environment L gives E/π = L within 0.05 % (the cube's exact solid angles sum
+    to 4π, the cosine lobe to π); the 2 × 2 grouping stays within 0.2 % of the texel-by-texel
+    sum on the lessons' environment, soft sun included."""
+    from playground.optics import environment
+    white = M.irradiance(np.full((6, 32, 32, 3), 2.5), 8)
+    assert np.abs(white / 2.5 - 1).max() < 5e-4           # the horizon cuts texels: 1.5e-4
+    radiance = M.build("cube", environment.soft_sun_environment, 64, samples=2)
+    grouped, full = M.irradiance(radiance, 16), M.irradiance(radiance, 16, group=1)
+    assert np.isfinite(grouped).all() and np.abs(grouped / full - 1).max() < 0.002
+    with pytest.raises(ValueError, match="cube map"):
+        M.irradiance(np.ones((6, 30, 30, 3)), 8, group=4)
+
+
+def test_soft_sun_keeps_the_suns_power():
+    """The soft sun: the default's power in a σ = 2.5° lobe, no trace of the old disk: within
+    15° of the sun both environments hold the same light (Monte Carlo, 400 000 directions
+    uniform in solid angle; the old disk is 1 % of them)."""
+    from playground.optics import environment as E
+    rng = np.random.default_rng(3)
+    cos_max = np.cos(np.radians(15))
+    z = rng.uniform(cos_max, 1.0, 400_000)
+    phi = rng.uniform(0, 2 * np.pi, len(z))
+    s = E.SUN_DIRECTION
+    a = np.cross(s, [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a)
+    b = np.cross(s, a)
+    r = np.sqrt(1 - z * z)
+    d = z[:, None] * s + (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
+    soft, default = E.soft_sun_environment(d), E.default_environment(d)
+    assert np.allclose(soft.mean(axis=0), default.mean(axis=0), rtol=0.05)
+    assert soft.max() < 0.25 * E.SUN_RADIANCE.max() and soft.min() > 0

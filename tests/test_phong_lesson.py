@@ -69,22 +69,9 @@ verdict = Verdicts(LESSON).get       # one check per folder for the whole module
 
 # listed, one file changed, reference passes, starter fails, image hints, correct ones pass
 globals().update(submission_tests(LESSON, SUBMISSIONS, verdict, numeric=NUMERIC, wrong=WRONG,
-                                  correct=CORRECT, image_hints=IMAGE_HINTS,
+                                  correct=CORRECT, image_hints=IMAGE_HINTS, hints=WRONG,
                                   starter_hint=("table", "should be 1")))
 
-
-@pytest.mark.parametrize("name", sorted(WRONG))
-def test_wrong_submission_fails_with_fitting_hint(name):
-    check_name, keyword = WRONG[name]
-    v = verdict(SUBMISSIONS / name)
-    assert not v.passed
-    c = get(v, check_name)
-    assert not c.passed
-    assert c.messages and any(keyword in m for m in c.messages), c.messages
-    # One mistake in one place: the other numeric checks still pass, so the student looks where
-    # the mistake is.
-    others = {n: get(v, n).messages for n in NUMERIC if n != check_name and not get(v, n).passed}
-    assert not others, others
 
 
 @pytest.mark.parametrize("name", ["angle_indexed", "angle_indexed_unclamped"])

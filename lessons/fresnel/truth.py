@@ -236,58 +236,11 @@ SHADER_MISTAKES = {
 
 
 # ---- the scenes' environment ---------------------------------------------------------------------
-SUN_SIGMA_DEG = 2.5
-
-
-def _soft_sun_environment(dirs):
-    """The default environment with its sun spread into a Gaussian lobe (σ = 2.5°, the same
-    power): a 3° sun is a glint of a few pixels that half a pixel of shift moves in and out of
-    view (the energy checks' tolerances were up to 97 % with it); this one covers a few texels.
-    Under the old disk the sky is the default's 3.5° further towards the zenith (the nearest
-    grid line across that way is 10° off, so that is the same checker cell)."""
-    from playground.optics import environment as E
-    d = E.directions(dirs)
-    cos = np.clip(d @ E.SUN_DIRECTION, -1.0, 1.0)
-    axis = normalize(np.cross(E.SUN_DIRECTION, [0.0, 1.0, 0.0]))
-    away = d * np.cos(np.radians(3.5)) + np.cross(axis, d) * np.sin(np.radians(3.5))
-    inside = cos >= np.cos(np.radians(E.SUN_RADIUS_DEG + 0.1))
-    sky = E.default_environment(np.where(inside[..., None], away, d))
-    sigma = np.radians(SUN_SIGMA_DEG)
-    power = E.SUN_RADIANCE * 2 * np.pi * (1 - np.cos(np.radians(E.SUN_RADIUS_DEG)))
-    lobe = np.exp(-np.arccos(cos) ** 2 / (2 * sigma ** 2)) / (2 * np.pi * sigma ** 2)
-    return sky + lobe[..., None] * power
-
-
-GROUP = 2          # the irradiance sums the radiance map's texels in 2 × 2 groups
-
-
 @recorded
 def environment_cubes(res, irradiance_res):
-    """The scenes' environment (the default one with a soft sun, :func:`_soft_sun_environment`)
-    as a cube map (res², 2 × 2 sub-samples per texel, float32) and its irradiance over π
-    (irradiance_res²): E(n)/π = Σ L_t max(n·ω_t, 0) Ω_t / π over the radiance map's own texels
-    (exact solid angles, float64), so Ld is lit by the very light that Lm reflects and a white
-    Lambertian surface under it has radiance E/π. The texels are summed in 2 × 2 groups, each
-    at its solid-angle weighted mean direction: 12× faster, within 0.2 % of the texel-by-texel
-    sum (tests/test_fresnel_lesson.py)."""
-    from playground.optics import envmap, mapbuild
-    radiance = mapbuild.build("cube", _soft_sun_environment, int(res), samples=2)
-    return radiance, _irradiance(radiance, int(irradiance_res), GROUP)
-
-
-def _irradiance(radiance, irradiance_res, group):
-    from playground.optics import envmap
-    res = radiance.shape[1]
-    dirs, _ = envmap.texel_dirs("cube", res)
-    w = envmap.texel_solid_angles("cube", res)[..., None]
-    k = res // group
-
-    def grouped(a):
-        return a.reshape(6, k, group, k, group, a.shape[-1]).sum(axis=(2, 4)).reshape(-1,
-                                                                                     a.shape[-1])
-    lw, d = grouped(radiance.astype(np.float64) * w), normalize(grouped(dirs * w))
-    normals, _ = envmap.texel_dirs("cube", irradiance_res)
-    nrm = normals.reshape(-1, 3)
-    irr = np.concatenate([np.maximum(nrm[i:i + 512] @ d.T, 0.0) @ lw
-                          for i in range(0, len(nrm), 512)]) / np.pi
-    return irr.reshape(normals.shape).astype(np.float32)
+    """The scenes' environment (``environment.soft_sun_environment``) as a cube map (res², 2 × 2
+    sub-samples per texel, float32) and its irradiance over π (irradiance_res²,
+    ``mapbuild.irradiance``)."""
+    from playground.optics import environment, mapbuild
+    radiance = mapbuild.build("cube", environment.soft_sun_environment, int(res), samples=2)
+    return radiance, mapbuild.irradiance(radiance, int(irradiance_res))

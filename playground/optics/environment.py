@@ -125,6 +125,30 @@ def default_environment(dirs) -> np.ndarray:
     return np.where(sun[..., None], SUN_RADIANCE, radiance)
 
 
+SOFT_SUN_SIGMA_DEG = 2.5
+
+
+def soft_sun_environment(dirs) -> np.ndarray:
+    """:func:`default_environment` with its sun spread into a Gaussian lobe of σ = 2.5° about
+    :data:`SUN_DIRECTION`, of the same power (radiance 500 over the 1.5° disk): the environment
+    of the lessons whose mirrors show the sun as a glint of a few pixels (fresnel, refraction),
+    where half a pixel of camera shift moved the disk's glint in and out of view (energy
+    tolerances up to 97 %; the lobe's are 1–4 %). Under the old disk the sky is the default's
+    3.5° further towards the zenith (the nearest grid line across that way is 10° off, so that
+    is the same checker cell)."""
+    d = directions(dirs)
+    cos = np.clip(d @ SUN_DIRECTION, -1.0, 1.0)
+    axis = np.cross(SUN_DIRECTION, [0.0, 1.0, 0.0])
+    axis /= np.linalg.norm(axis)
+    away = d * np.cos(np.radians(3.5)) + np.cross(axis, d) * np.sin(np.radians(3.5))
+    inside = cos >= np.cos(np.radians(SUN_RADIUS_DEG + 0.1))
+    sky = default_environment(np.where(inside[..., None], away, d))
+    sigma = np.radians(SOFT_SUN_SIGMA_DEG)
+    power = SUN_RADIANCE * 2 * np.pi * (1 - np.cos(np.radians(SUN_RADIUS_DEG)))
+    lobe = np.exp(-np.arccos(cos) ** 2 / (2 * sigma ** 2)) / (2 * np.pi * sigma ** 2)
+    return sky + lobe[..., None] * power
+
+
 def _local_max(a):
     """Maximum over each texel's 3 × 3 neighbourhood (wrapping in u, edge rows repeated)."""
     p = np.pad(np.pad(a, ((1, 1), (0, 0)), mode="edge"), ((0, 0), (1, 1)), mode="wrap")

@@ -1,0 +1,55 @@
+// The exact paths through the object, for comparison with the single interface: the pixel's ray
+// enters the object (the student's refract_dir() and fresnel()), bounces inside up to u_depth
+// times, and at every interface from inside the part that leaves looks up the environment along
+// the exit direction; the reflected part goes on. What is left after u_depth bounces is dropped
+// (its weight is the product of the inner reflectances: below 1e-3 for glass after 4).
+// Objects: u_object 0 the sphere of surface.glsl (u_exact_sphere), 1 a slab between the planes
+// dot(p, u_slab_normal) = u_slab_front and = u_slab_front - u_slab_thickness.
+uniform vec3 u_eye;
+uniform vec3 u_forward;
+uniform int u_orthographic;
+uniform int u_object;
+uniform int u_depth;
+uniform vec3 u_slab_normal;
+uniform float u_slab_front;
+uniform float u_slab_thickness;
+
+in vec3 v_position;
+in vec3 v_normal;
+out vec4 frag_color;
+
+// From a point inside along d: the distance to the surface and the outward normal there.
+float exit_hit(vec3 p, vec3 d, out vec3 nout) {
+    if (u_object == 0) {
+        vec3 oc = p - u_exact_sphere.xyz;
+        float b = dot(oc, d);
+        float t = -b + sqrt(max(b * b - dot(oc, oc) + u_exact_sphere.w * u_exact_sphere.w, 0.0));
+        nout = (p + t * d - u_exact_sphere.xyz) / u_exact_sphere.w;
+        return t;
+    }
+    float dn = dot(d, u_slab_normal), h = dot(p, u_slab_normal);
+    nout = dn > 0.0 ? u_slab_normal : -u_slab_normal;
+    return dn > 0.0 ? (u_slab_front - h) / dn : (u_slab_front - u_slab_thickness - h) / dn;
+}
+
+void main() {
+    vec3 n = v_normal, p = v_position;
+    surface(n, p, u_eye, u_forward, u_orthographic);
+    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
+    n = normalize(n);
+    float F = fresnel(max(dot(n, v), 0.0), u_eta);
+    vec3 L = F * env_radiance(reflect(-v, n));
+    vec3 d = refract_dir(v, n, u_eta);
+    float w = d == vec3(0.0) ? 0.0 : 1.0 - F;
+    for (int i = 0; i < u_depth && w > 1e-6; ++i) {
+        vec3 nout;
+        p += exit_hit(p, d, nout) * d;
+        vec3 vin = -d, nin = -nout;                     // seen from inside: the far side is air
+        float Fi = fresnel(max(dot(nin, vin), 0.0), 1.0 / u_eta);
+        if (Fi < 1.0) L += w * (1.0 - Fi) * env_radiance(refract_dir(vin, nin, 1.0 / u_eta));
+        w *= Fi;                                        // total internal reflection: Fi = 1
+        d = reflect(d, nout);
+    }
+    bool bad = any(isnan(L)) || any(isinf(L));
+    frag_color = bad ? vec4(uintBitsToFloat(0x7fc00000u)) : vec4(L, 1.0);
+}
