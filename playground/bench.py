@@ -42,6 +42,26 @@ def timed_run(built, repeats: int):
             obj.release()
 
 
+def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7) -> None:
+    """A lesson's speed against error as a scatter plot: ``points`` of (label, ms per frame,
+    mean relative error), the error on a log axis with errors below ``floor`` on it."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    for label, ms, err in points:
+        e = max(err, floor)
+        ax.scatter(ms, e, s=24)
+        ax.annotate(label, (ms, e), fontsize=7, xytext=(4, 2), textcoords="offset points")
+    ax.set_yscale("log")
+    ax.set_xlabel("ms per frame")
+    ax.set_ylabel(f"mean relative error (floor {floor:g})")
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 _PYRENDER: dict = {}
 
 

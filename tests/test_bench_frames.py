@@ -3,6 +3,7 @@ tests): every scene of a lesson, ours beside the floor and pyrender, finite, in 
 import json
 
 import numpy as np
+import pytest
 
 from playground import bench
 from playground.checking import lessons
@@ -32,3 +33,23 @@ def test_scaling_fits_time_against_pixels_and_triangles(tmp_path):
         for key in ("fixed_ms", "ns_per_pixel", "tri_fixed_ms", "us_per_triangle"):
             assert np.isfinite(res[f"{who}_{key}"]), (who, key)
     assert all(v[0] > 0 and v[1] > 0 for v in res["by_size"].values())
+
+
+@pytest.mark.parametrize("lesson_id", ["fresnel", "refraction"])
+def test_lesson_speed_against_error_runs_quick(lesson_id, tmp_path):
+    """`playground bench fresnel|refraction --quick`: every variant timed and compared, finite,
+    and the orderings the lesson texts state hold at any size: a finer table is closer, the
+    exact path converges with depth and the single interface is far from it."""
+    lesson = lessons.get(lesson_id)
+    assert lesson.module("bench").main(tmp_path, quick=True) == 0
+    rows = lesson.module("bench").timing(tmp_path, size=96, repeats=2)
+    err = {r["variant"]: r["error"] for r in rows}
+    assert all(r["ms"] > 0 for r in rows)
+    if lesson_id == "fresnel":
+        sizes = [err[f"F from a table of {n} (float32)"][2] for n in (16, 64, 256)]
+        assert sizes == sorted(sizes, reverse=True) and sizes[-1] < 1e-3
+        assert err["F per pixel, schlick"][2] > 0.05
+    else:
+        depth = [abs(err[k][2]) for k in err if k.startswith("sphere, exact")]
+        assert depth == sorted(depth, reverse=True) and depth[-2] < 1e-3
+        assert err["sphere, single interface"][2] < -0.3

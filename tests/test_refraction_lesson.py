@@ -136,7 +136,7 @@ def test_single_interface_against_the_exact_path():
     sphere within a fifth of the radius of the centre, a median 6 % from the exact path; over
     the whole sphere 44 % and 45 % too little light (the exact ball lens turns the view upside
     down and gathers the sun); through the slab, which the exact path crosses without bending,
-    62 % too little light."""
+    62 % too little light at 45° and 13 % straight on."""
     x, y, cov, rel = _refs("sphere_eta15", "sphere_exact_eta15")
     assert np.isfinite(x).all() and np.isfinite(y).all()
     h, w = rel.shape
@@ -146,3 +146,5 @@ def test_single_interface_against_the_exact_path():
     assert x[..., :3][cov].sum() < 0.7 * y[..., :3][cov].sum()
     x, y, cov, rel = _refs("slab_tilted_single", "slab_tilted_exact")
     assert x[..., :3][cov].sum() < 0.5 * y[..., :3][cov].sum()
+    x, y, cov, rel = _refs("slab_straight_single", "slab_straight_exact")
+    assert 0.8 * y[..., :3][cov].sum() < x[..., :3][cov].sum() < 0.95 * y[..., :3][cov].sum()

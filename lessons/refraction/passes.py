@@ -118,7 +118,7 @@ class Render(schema.Render, kw_only=True):
 
 
 class Trace(schema.Table, kw_only=True):
-    depth: Annotated[int, schema.Meta(ge=1, le=64, description="inner bounces followed")] = 8
+    depth: Annotated[int, schema.Meta(ge=1, le=64, description="how often a path meets the surface from inside")] = 8
     thickness: Annotated[float, schema.Meta(gt=0, description="a slab's (quad's) thickness")] = 0.3
 
 

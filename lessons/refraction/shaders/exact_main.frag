@@ -1,8 +1,8 @@
 // The exact paths through the object, for comparison with the single interface: the pixel's ray
-// enters the object (the student's refract_dir() and fresnel()), bounces inside up to u_depth
-// times, and at every interface from inside the part that leaves looks up the environment along
-// the exit direction; the reflected part goes on. What is left after u_depth bounces is dropped
-// (its weight is the product of the inner reflectances: below 1e-3 for glass after 4).
+// enters the object (the student's refract_dir() and fresnel()) and meets the surface from inside
+// up to u_depth times: each time the part that leaves looks up the environment along the exit
+// direction, and the reflected part goes on. What is left after that is dropped (its weight is
+// the product of the inner reflectances: below 1e-3 for glass after depth 4).
 // Objects: u_object 0 the sphere of surface.glsl (u_exact_sphere), 1 a slab between the planes
 // dot(p, u_slab_normal) = u_slab_front and = u_slab_front - u_slab_thickness.
 uniform vec3 u_eye;
