@@ -430,10 +430,11 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
                 for glsl in dest.glob("*.frag"):   # each student's own text, as in a real class:
                     with open(glsl, "a") as f:     # the shader cache then cannot hold it
                         f.write(f"\n// student{i:03d}\n")
-                if kind == 3:
-                    py = next(f for f in lesson.student_files if f.endswith(".py"))
-                    with open(dest / py, "a") as f:
-                        f.write(list(HOSTILE.values())[i % len(HOSTILE)])
+                if kind == 3:              # a lesson without Python gets a shader that fails
+                    py = [f for f in lesson.student_files if f.endswith(".py")]
+                    with open(dest / (py[0] if py else lesson.student_files[0]), "a") as f:
+                        f.write(list(HOSTILE.values())[i % len(HOSTILE)] if py else
+                                "\n#error hostile\n")
         t = time.perf_counter()
         verdicts = grade(root, Path(tmp) / "results", jobs=jobs)
         wall = time.perf_counter() - t

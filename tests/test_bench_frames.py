@@ -53,3 +53,11 @@ def test_lesson_speed_against_error_runs_quick(lesson_id, tmp_path):
         depth = [abs(err[k][2]) for k in err if k.startswith("sphere, exact")]
         assert depth == sorted(depth, reverse=True) and depth[-2] < 1e-3
         assert err["sphere, single interface"][2] < -0.3
+
+
+def test_grade_throughput_runs_a_small_class(capsys):
+    """`playground bench --grade-throughput` on four students (correct, correct, wrong,
+    hostile) of every lesson, a lesson without Python (refraction) included."""
+    assert bench.grade_throughput(students=4, jobs=1) == 0
+    out = capsys.readouterr().out
+    assert "graded 4 students ×" in out and "per lesson check per core" in out
