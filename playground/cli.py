@@ -299,6 +299,22 @@ def cmd_figures(a) -> int:
     return 0
 
 
+def cmd_slides(a) -> int:
+    from . import slides
+    out = Path(a.output or OUT / "slides")
+    built = slides.build(out, px=a.px, only=a.only, lang=a.lang,
+                         deck=Path(a.deck) if a.deck else slides.DECK)
+    w = max(len(s.name) for s in built)
+    for s in built:
+        print(f"{s.name:{w}}  {s.status}")
+    shown = sum(bool(s.images) for s in built)
+    missing = [s.name for s in built if s.status.startswith("missing")]
+    print(f"wrote {out / 'deck.pdf'} and {out / 'deck.pptx'}: {shown} slides and the title"
+          + (f"; missing (their lessons are not built yet): {', '.join(missing)}" if missing
+             else "") + f"; figures in {out / 'figures'}")
+    return 0
+
+
 def cmd_refs(a) -> int:
     from .checking import references
     for lesson in [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons():
@@ -458,6 +474,14 @@ def parser() -> argparse.ArgumentParser:
     s = sub.add_parser("figures", help="re-render the lesson text's figures")
     s.add_argument("lesson", nargs="?")
     s.set_defaults(fn=cmd_figures)
+    s = sub.add_parser("slides", help="the lecture deck from slides/deck.toml: PDF, PPTX, figures")
+    s.add_argument("-o", "--output", help="folder (default out/slides)")
+    s.add_argument("--only", metavar="NAME", help="rebuild this slide's figure only")
+    s.add_argument("--lang", choices=("en", "de"), default="en",
+                   help="slide titles in English or as the talk gave them, in German")
+    s.add_argument("--px", type=int, default=384, help="rendered scenes' width in pixels")
+    s.add_argument("--deck", help="another deck file (default slides/deck.toml)")
+    s.set_defaults(fn=cmd_slides)
     s = sub.add_parser("refs", help="re-render reference images from the solutions")
     s.add_argument("lesson", nargs="?")
     g = s.add_mutually_exclusive_group()
@@ -550,11 +574,12 @@ def _exit_code(exc: Exception) -> int:
     from .grading.grade import GradeError
     from .grading.ids import terminal
     from .optics.environment import EnvironmentMapError
+    from .slides import SlidesError
     if isinstance(exc, (StudentError, ShaderError)):
         print(f"error: {terminal(exc, keep_lines=True)}", file=sys.stderr)
         return 1
     if isinstance(exc, (lessons.LessonError, SceneError, ImageError, EnvironmentMapError,
-                        GPUError, UsageError, ExportError, GradeError, OSError)):
+                        GPUError, UsageError, ExportError, GradeError, SlidesError, OSError)):
         print(f"error: {terminal(exc, keep_lines=True)}", file=sys.stderr)
         return 2
     if os.environ.get("PLAYGROUND_DEBUG"):
