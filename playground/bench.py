@@ -44,7 +44,8 @@ def timed_run(built, repeats: int):
 
 def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7) -> None:
     """A lesson's speed against error as a scatter plot: ``points`` of (label, ms per frame,
-    mean relative error), the error on a log axis with errors below ``floor`` on it."""
+    mean relative error), the error on a log axis with errors below ``floor`` on it, and the
+    Pareto front (no other point is both faster and more accurate) as a step line."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -53,6 +54,14 @@ def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7) -> Non
         e = max(err, floor)
         ax.scatter(ms, e, s=24)
         ax.annotate(label, (ms, e), fontsize=7, xytext=(4, 2), textcoords="offset points")
+    front, best = [], float("inf")
+    for _, ms, err in sorted(points, key=lambda p: (p[1], p[2])):
+        if max(err, floor) < best:
+            best = max(err, floor)
+            front.append((ms, best))
+    if len(front) > 1:
+        ax.step(*zip(*front), where="post", color="0.5", lw=1, zorder=0, label="Pareto front")
+        ax.legend(fontsize=7, loc="upper right")
     ax.set_yscale("log")
     ax.set_xlabel("ms per frame")
     ax.set_ylabel(f"mean relative error (floor {floor:g})")
@@ -376,6 +385,54 @@ def lesson_bench(lesson, out, quick: bool = False, figures: bool = False) -> int
         raise LessonError(f"lesson {lesson.id} has no benchmark ({lesson.path / 'bench.py'} does "
                           "not exist)")
     return mod.main(out, quick, figures)
+
+
+def _child_env() -> dict:
+    from .checking.sandbox import child_env
+    return child_env()
+
+
+def all_benches(out: Path, quick: bool = False, figures: bool = False) -> int:
+    """``playground bench --all``: every lesson's own benchmark, in lesson order, and
+    ``out/all.json`` with the machine, renderer and versions, each bench's seconds, exit code
+    and files; a lesson without a bench.py is named. 0 when every one succeeded."""
+    import json
+    import platform
+    import numpy as np
+    from .engine import gpu
+    out.mkdir(parents=True, exist_ok=True)
+    runs = []
+    for lesson in lessons.all_lessons():
+        if lesson.module("bench") is None:
+            runs.append({"lesson": lesson.id, "status": "no bench.py"})
+            continue
+        before = {p: p.stat().st_mtime_ns for p in out.glob("*") if p.is_file()}
+        t = time.perf_counter()
+        # each in a process of its own: a bench that drives pyrender leaves EGL state that the
+        # next one's context cannot be made current with (measured: EGL_BAD_MATCH)
+        rc = subprocess.run([sys.executable, "-c", "import sys; from pathlib import Path; "
+                             "from playground import bench; from playground.checking import "
+                             "lessons; sys.exit(bench.lesson_bench(lessons.get(sys.argv[1]), "
+                             "Path(sys.argv[2]), sys.argv[3] == '1', sys.argv[4] == '1'))",
+                             lesson.id, str(out), str(int(quick)), str(int(figures))],
+                            env=_child_env()).returncode
+        written = sorted(p.name for p in out.glob("*") if p.is_file() and
+                         before.get(p) != p.stat().st_mtime_ns)
+        runs.append({"lesson": lesson.id, "status": "ok" if rc == 0 else f"exit {rc}",
+                     "seconds": round(time.perf_counter() - t, 2), "files": written})
+    import moderngl
+    meta = {"machine": platform.machine(), "system": platform.platform(),
+            "python": platform.python_version(), "numpy": np.__version__,
+            "moderngl": moderngl.__version__, "renderer": gpu.info(), "quick": quick,
+            "runs": runs}
+    (out / "all.json").write_text(json.dumps(meta, indent=1) + "\n")
+    w = max(len(r["lesson"]) for r in runs)
+    print(f"\n{'lesson':{w}}  status       seconds  files")
+    for r in runs:
+        print(f"{r['lesson']:{w}}  {r['status']:11}  {r.get('seconds', 0):7.1f}  "
+              f"{', '.join(r.get('files', []))}")
+    print(f"wrote {out / 'all.json'}")
+    return 0 if all(r["status"] in ("ok", "no bench.py") for r in runs) else 1
 
 
 HOSTILE = {   # cheap hostile variants for the throughput mix (edits to the solution's .py file)

@@ -394,6 +394,11 @@ def cmd_bench(a) -> int:
         for lesson in lessons.all_lessons():       # its synthetic class is made of solutions
             lesson.require_solution("bench --grade-throughput")
         return grade_throughput(a.students, a.jobs)
+    if a.all:
+        from .bench import all_benches
+        for lesson in lessons.all_lessons():
+            lesson.require_solution("bench --all")
+        return all_benches(OUT / "bench", a.quick, a.figures)
     if not a.lesson:
         raise UsageError("say what to measure: `playground bench --check-latency` or "
                          "`playground bench LESSON` (lessons with a bench.py)")
@@ -541,6 +546,8 @@ def parser() -> argparse.ArgumentParser:
                    help="grade a synthetic class and report submissions per second")
     s.add_argument("--students", type=int, default=200)
     s.add_argument("--jobs", type=int, default=2)
+    s.add_argument("--all", action="store_true",
+                   help="every lesson's own benchmark in one run, and out/bench/all.json")
     s.add_argument("--quick", action="store_true", help="fewer sizes and repeats (a smoke run)")
     s.add_argument("--figures", action="store_true", help="copy the plots into the lesson")
     s.set_defaults(fn=cmd_bench)

@@ -61,3 +61,13 @@ def test_grade_throughput_runs_a_small_class(capsys):
     assert bench.grade_throughput(students=4, jobs=1) == 0
     out = capsys.readouterr().out
     assert "graded 4 students ×" in out and "per lesson check per core" in out
+
+
+def test_bench_all_quick_runs_every_lessons_bench(tmp_path):
+    """`playground bench --all --quick`: every lesson has a benchmark, each succeeds and writes
+    files, and all.json records the machine and renderer."""
+    assert bench.all_benches(tmp_path, quick=True) == 0
+    meta = json.loads((tmp_path / "all.json").read_text())
+    assert {r["lesson"] for r in meta["runs"]} == {l.id for l in lessons.all_lessons()}
+    assert all(r["status"] == "ok" and r["files"] for r in meta["runs"]), meta["runs"]
+    assert meta["renderer"]["renderer"] and meta["python"] and meta["quick"] is True

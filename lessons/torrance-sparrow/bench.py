@@ -29,7 +29,7 @@ from .calls import table_keys, uses_vertex_coords
 HERE = Path(__file__).resolve().parent
 SIZES = (16, 32, 64, 128, 256, 512)
 PRECISIONS = ("uint8", "float16", "float32")
-GRAZING = 0.2                                   # the grazing band: pixels with cos β below this
+HIGHLIGHT = 0.5                                 # the highlight band: above this share of the peak
 # The per-pixel analytic shade(), a solution too: it lives with the solution, out of the student
 # pack (playground export-student leaves solution/ out)
 ANALYTIC_SHADER = HERE / "solution" / "analytic_shade.glsl"
@@ -82,14 +82,14 @@ def reference(sc) -> np.ndarray:
     return render.per_pixel(sc, radiance)
 
 
-def _measure(lesson, sol, sc, ref, grazing, repeats, glsl_file=None) -> dict:
+def _measure(lesson, sol, sc, ref, band, repeats, glsl_file=None) -> dict:
     ctx = _BenchContext(lesson, _outputs(sol, sc), glsl_file)
     ms, img = timed_run(passes.build(sc, ctx), repeats)
     cov = ref[..., 3] > 0
     err = np.abs(img[..., :3] - ref[..., :3]).max(axis=2)
-    band = cov & grazing
+    band = cov & band
     return {"ms": ms, "rms": float(np.sqrt((err[cov] ** 2).mean())), "max": float(err[cov].max()),
-            "grazing_rms": float(np.sqrt((err[band] ** 2).mean())) if band.any() else float("nan"),
+            "highlight_rms": float(np.sqrt((err[band] ** 2).mean())),
             "table_bytes": ctx.stats[sc.name]["table_bytes"], "finite": bool(np.isfinite(img).all())}
 
 
@@ -100,8 +100,10 @@ def speed_error(out: Path, quick: bool) -> list[dict]:
     sizes = (32, 128) if quick else SIZES
     repeats = 3 if quick else 9
     ref = reference(base)
-    aux = render.aux_buffer(base)
-    grazing = aux[..., 1] < GRAZING
+    # the technique's hard band here is the highlight: this scene's grazing band (cos β < 0.2)
+    # is unlit by the specular term (its RMS read 1.35e-08 for every per-pixel row); the
+    # grazing error is measured by the singularity analysis (ts_singularity) instead
+    band = ref[..., :3].max(axis=2) > HIGHLIGHT * ref[..., :3].max()
     rows = []
     for path, label in (("two_pass_diffuse", "per-vertex"), ("pixel", "per-pixel tables")):
         for precision in PRECISIONS:
@@ -116,16 +118,16 @@ def speed_error(out: Path, quick: bool) -> list[dict]:
                                       "framebuffer": "uint8" if eight and path != "pixel"
                                       else "float32"})
                 rows.append({"path": label, "precision": precision, "size": size,
-                             **_measure(lesson, sol, sc, ref, grazing, repeats)})
+                             **_measure(lesson, sol, sc, ref, band, repeats)})
     sc = _variant(base, base.name, table={"size": 16}, render={"path": "pixel"})
     rows.append({"path": "per-pixel analytic", "precision": "float32", "size": 0,
-                 **_measure(lesson, sol, sc, ref, grazing, repeats,
-                            ANALYTIC_SHADER)})
+                 **_measure(lesson, sol, sc, ref, band, repeats,
+                            ANALYTIC_SHADER), "table_bytes": None})   # it samples no table
     ms = pyrender_frame_ms(base, repeats)
     if ms is not None:
         rows.append({"path": "pyrender (baseline, its own PBR shading)", "precision": "float32",
                      "size": 0, "ms": ms, "rms": float("nan"), "max": float("nan"),
-                     "grazing_rms": float("nan"), "table_bytes": 0, "finite": True})
+                     "highlight_rms": float("nan"), "table_bytes": None, "finite": True})
     _pareto(rows)
     _write_table(out / "ts_speed_error", rows, base, float(ref[..., :3].max()))
     _plot_speed(out / "ts_speed_error.png", rows)
@@ -140,7 +142,7 @@ def _pareto(rows):
 
 
 def _write_table(stem: Path, rows, sc, peak):
-    keys = ["path", "precision", "size", "ms", "rms", "max", "grazing_rms", "table_bytes",
+    keys = ["path", "precision", "size", "ms", "rms", "max", "highlight_rms", "table_bytes",
             "pareto"]
     with open(stem.with_suffix(".csv"), "w", newline="") as f:
         w = csv.DictWriter(f, keys, extrasaction="ignore")
@@ -149,12 +151,18 @@ def _write_table(stem: Path, rows, sc, peak):
     lines = [f"Torrance–Sparrow, {sc.width}×{sc.height}, m = {sc.material['roughness']}, on "
              f"{gpu.info()['renderer']}; errors are absolute, in linear radiance, against float64 "
              f"(the frame's peak radiance is {peak:.3g}); ms are medians with glFinish.", "",
-             "| path | precision | size | ms/frame | RMS | max | RMS cos β<0.2 | table bytes | Pareto |",
+             "| path | precision | size | ms/frame | RMS | max | RMS highlight | table bytes | Pareto |",
              "|---|---|---|---|---|---|---|---|---|"]
+    def num(x):                      # not applicable: a dash, never "nan"
+        return "—" if x is None or not np.isfinite(x) else f"{x:.2e}"
     for r in rows:
         lines.append(f"| {r['path']} | {r['precision']} | {r['size'] or '—'} | {r['ms']:.2f} | "
-                     f"{r['rms']:.2e} | {r['max']:.2e} | {r['grazing_rms']:.2e} | "
-                     f"{r['table_bytes']} | {'✓' if r.get('pareto') else ''} |")
+                     f"{num(r['rms'])} | {num(r['max'])} | {num(r['highlight_rms'])} | "
+                     f"{'—' if r['table_bytes'] is None else r['table_bytes']} | "
+                     f"{'✓' if r.get('pareto') else ''} |")
+    lines += ["", f"RMS highlight: over the pixels above {HIGHLIGHT:g} of the reference's peak (this "
+              "scene's grazing band is unlit; ts_singularity measures the grazing error). — : not "
+              "applicable (pyrender shades its own model; the analytic shader samples no table)."]
     stem.with_suffix(".md").write_text("\n".join(lines) + "\n")
 
 
