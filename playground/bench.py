@@ -42,6 +42,19 @@ def timed_run(built, repeats: int):
             obj.release()
 
 
+def image_errors(img, ref) -> dict:
+    """How far a render is from a reference render over the pixels both cover: per pixel the
+    largest channel difference relative to the reference's brightest channel (at least 1e-3),
+    as mean, RMS, 99th percentile and max, and the relative difference of the total light."""
+    import numpy as np
+    cov = (img[..., 3] > 0) & (ref[..., 3] > 0)
+    a, b = img[..., :3][cov], ref[..., :3][cov]
+    rel = np.abs(a - b).max(axis=1) / np.maximum(b.max(axis=1), 1e-3)
+    return {"mean": float(rel.mean()), "rms": float(np.sqrt((rel ** 2).mean())),
+            "p99": float(np.percentile(rel, 99)), "max": float(rel.max()),
+            "light": float(a.sum() / b.sum() - 1)}
+
+
 def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7) -> None:
     """A lesson's speed against error as a scatter plot: ``points`` of (label, ms per frame,
     mean relative error), the error on a log axis with errors below ``floor`` on it, and the

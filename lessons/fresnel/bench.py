@@ -7,13 +7,14 @@ sizes and 8-bit texels, and the 1999 two passes against the per-pixel path."""
 from __future__ import annotations
 
 import copy
+import json
 import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from playground.bench import plot_speed_error, timed_run
+from playground.bench import image_errors, plot_speed_error, timed_run
 from playground.checking import lessons, sandbox
 from playground.checking.submission import Context
 from playground.optics import brdf, metals
@@ -78,11 +79,8 @@ def _context(lesson, folder, scene):
 
 
 def _errors(img, ref):
-    """(mean, 99th percentile, max) relative error over the pixels both cover."""
-    cov = (img[..., 3] > 0) & (ref[..., 3] > 0)
-    a, b = img[..., :3][cov], ref[..., :3][cov]
-    rel = np.abs(a - b).max(axis=1) / np.maximum(b.max(axis=1), 1e-3)
-    return float(rel.mean()), float(np.percentile(rel, 99)), float(rel.max())
+    e = image_errors(img, ref)
+    return tuple(e[k] for k in ("mean", "p99", "max"))
 
 
 def timing(out: Path, size: int = 512, repeats: int = 30) -> list[dict]:
@@ -128,6 +126,7 @@ def timing(out: Path, size: int = 512, repeats: int = 30) -> list[dict]:
               "pixel (glass_sphere_blend, η 1.5), of the 1999 passes against the per-pixel path "
               "of the same mesh (fixed_glass_sphere_blend)."]
     (out / "fresnel_timing.md").write_text("\n".join(lines) + "\n")
+    (out / "fresnel_timing.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
     return rows
 
 

@@ -10,12 +10,13 @@
 from __future__ import annotations
 
 import copy
+import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 
-from playground.bench import plot_speed_error, timed_run
+from playground.bench import image_errors, plot_speed_error, timed_run
 from playground.checking import lessons, sandbox
 from playground.checking.submission import Context
 
@@ -68,10 +69,8 @@ def _variant(lesson, segments, sides, path, size):
 
 
 def _errors(img, ref):
-    cov = (img[..., 3] > 0) & (ref[..., 3] > 0)
-    a, b = img[..., :3][cov], ref[..., :3][cov]
-    rel = np.abs(a - b).max(axis=1) / np.maximum(b.max(axis=1), 1e-3)
-    return float(rel.mean()), float(np.percentile(rel, 99)), float(rel.max())
+    e = image_errors(img, ref)
+    return tuple(e[k] for k in ("mean", "p99", "max"))
 
 
 def vertex_against_pixel(out: Path, size: int = 512, repeats: int = 20) -> list[dict]:
@@ -95,6 +94,7 @@ def vertex_against_pixel(out: Path, size: int = 512, repeats: int = 20) -> list[
     lines += ["", f"Errors against the per-pixel render of a {REFERENCE[0]} × {REFERENCE[1]} torus "
               "(Phong, n = 20, float32 table of 1024 and framebuffer)."]
     (out / "phong_vertex_pixel.md").write_text("\n".join(lines) + "\n")
+    (out / "phong_vertex_pixel.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
     plot_speed_error([(r["variant"], r["ms"], r["error"][0]) for r in rows],
                      out / "phong_speed_error.png", "Phong table: speed against error")
     return rows

@@ -5,12 +5,13 @@ error, and the single interface through the slab."""
 from __future__ import annotations
 
 import copy
+import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 
-from playground.bench import plot_speed_error, timed_run
+from playground.bench import image_errors, plot_speed_error, timed_run
 from playground.checking import lessons
 from playground.checking.sandbox import StudentRun
 from playground.checking.submission import Context
@@ -21,11 +22,8 @@ REFERENCE_DEPTH = 32
 
 
 def _errors(img, ref):
-    """(mean, 99th percentile relative error, relative energy) over the pixels both cover."""
-    cov = (img[..., 3] > 0) & (ref[..., 3] > 0)
-    a, b = img[..., :3][cov], ref[..., :3][cov]
-    rel = np.abs(a - b).max(axis=1) / np.maximum(b.max(axis=1), 1e-3)
-    return float(rel.mean()), float(np.percentile(rel, 99)), float(a.sum() / b.sum() - 1)
+    e = image_errors(img, ref)
+    return tuple(e[k] for k in ("mean", "p99", "light"))
 
 
 def _scene(lesson, name, size, **render):
@@ -72,6 +70,7 @@ def timing(out: Path, size: int = 512, repeats: int = 20) -> list[dict]:
               "often the path meets the surface from inside), each slab's single interface "
               "against its exact path."]
     (out / "refraction_timing.md").write_text("\n".join(lines) + "\n")
+    (out / "refraction_timing.json").write_text(json.dumps(table, indent=1, default=str) + "\n")
     return table
 
 
