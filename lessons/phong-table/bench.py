@@ -4,8 +4,9 @@
   does it: texels rounded to their format, texel centres on c = ±1, GL_LINEAR) against the exact
   lobe, for N, texel precision and exponent, over all c and in the highlight (c > 0.9).
 * The 1999 per-vertex path against the per-pixel lookup on the GPU at 512², on tori of
-  increasing tessellation: ms per frame and the error against the per-pixel render of the finest
-  torus (float32 tables and framebuffers, so that only the interpolation differs).
+  increasing tessellation: ms per frame and the error against float64 truth — the exact lobe at
+  the normals of a 256 × 128 torus, each pixel's (float32 tables and framebuffers, so that the
+  interpolation and the tessellation are what differs).
 """
 from __future__ import annotations
 
@@ -26,6 +27,23 @@ PRECISIONS = ("float32", "float16", "uint8")
 EXPONENTS = (5, 20, 100)
 TESSELLATION = ((16, 8), (32, 16), (64, 32), (128, 64))
 REFERENCE = (256, 128)
+
+
+def truth(sc) -> np.ndarray:
+    """Float64 Phong at every pixel's interpolated normal: k_a + L (k_d max(n·l, 0) + k_s
+    max(r·v, 0)^n where n·l > 0), the lobe exact (no table)."""
+    from playground.engine import render
+    m = sc.material
+
+    def radiance(n, l, v, light):
+        n = n / np.linalg.norm(n, axis=1, keepdims=True)
+        nl = np.sum(n * l, axis=1)
+        rv = np.sum((2 * nl[:, None] * n - l) * v, axis=1)
+        spec = np.where(nl > 0, np.maximum(rv, 0) ** float(m["exponent"]), 0.0)
+        return (np.asarray(m.get("ambient", [0, 0, 0])) + light.color
+                * (np.asarray(m["diffuse"]) * np.maximum(nl, 0)[:, None]
+                   + np.asarray(m["specular"]) * spec[:, None]))
+    return render.per_pixel(sc, radiance)
 
 
 def _texels(t, precision):
@@ -76,11 +94,10 @@ def _errors(img, ref):
 def vertex_against_pixel(out: Path, size: int = 512, repeats: int = 20) -> list[dict]:
     lesson = lessons.get("phong-table")
     scenes = [_variant(lesson, *t, p, size) for t in TESSELLATION for p in ("vertex", "pixel")]
-    ref_sc = _variant(lesson, *REFERENCE, "pixel", size)
-    run = sandbox.run(lesson, lesson.solution_dir, scenes + [ref_sc], ["phong.py"])
+    ref = truth(_variant(lesson, *REFERENCE, "pixel", size))
+    run = sandbox.run(lesson, lesson.solution_dir, scenes, ["phong.py"])
     ctx = Context(lesson, lesson.solution_dir, run, [])
     build = lesson.module("passes").build
-    _, ref = timed_run(build(ref_sc, ctx), 1)
     rows = []
     for sc in scenes:
         ms, img = timed_run(build(sc, ctx), repeats)
@@ -91,8 +108,9 @@ def vertex_against_pixel(out: Path, size: int = 512, repeats: int = 20) -> list[
              "99th pct | max |", "|---|---|---|---|---|---|"]
     lines += [f"| {r['variant']} | {r['triangles']} | {r['ms']:.2f} | {r['error'][0]:.2e} | "
               f"{r['error'][1]:.2e} | {r['error'][2]:.2e} |" for r in rows]
-    lines += ["", f"Errors against the per-pixel render of a {REFERENCE[0]} × {REFERENCE[1]} torus "
-              "(Phong, n = 20, float32 table of 1024 and framebuffer)."]
+    lines += ["", f"Errors against float64 truth: the exact lobe at the interpolated normals of a "
+              f"{REFERENCE[0]} × {REFERENCE[1]} torus (Phong, n = 20; float32 table of 1024 and "
+              "framebuffer)."]
     (out / "phong_vertex_pixel.md").write_text("\n".join(lines) + "\n")
     (out / "phong_vertex_pixel.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
     plot_speed_error([(r["variant"], r["ms"], r["error"][0]) for r in rows],
