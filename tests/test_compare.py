@@ -146,3 +146,17 @@ def test_verdict_line_labels_the_deciding_max():
     line = _fmt_figures(compare(a, a, dict(TOL, neighbourhood=2, relative=True),
                                 with_flip=False).figures)
     assert "max (5×5, rel.)" in line
+
+
+def test_the_error_panel_has_a_colour_bar_with_its_scale():
+    """The check's picture: the error map's colours read against a bar from 0 (bottom) to the
+    scale (top), both ends labelled, beside the error panel."""
+    from playground.checking.report import colour_bar
+    from playground.engine.images import colormap
+    bar = colour_bar(100, "0.04")
+    assert bar.shape == (100, 12 + 44, 3) and np.isfinite(bar).all()
+    ramp = bar[:, :12].mean(axis=(1, 2))
+    assert ramp[0] > ramp[50] > ramp[-1]                                # bright at the top
+    assert np.allclose(bar[0, 0], colormap(np.ones((1, 1)))[0, 0], atol=1e-3)
+    assert bar[:18, 12:].max() > 0.5 and bar[-18:, 12:].max() > 0.5     # both ends labelled
+    assert bar[30:70, 12:].max() == 0                                   # nothing between

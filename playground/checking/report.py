@@ -29,14 +29,27 @@ def side_by_side(panels: list[tuple[str, np.ndarray]], gap: int = 2) -> np.ndarr
     return np.concatenate(cols[:-1], axis=1)
 
 
+def colour_bar(height: int, top: str, bottom: str = "0", width: int = 12) -> np.ndarray:
+    """A vertical scale for a colour-mapped panel: the colormap from 1 (top) to 0, with the
+    values at its ends written beside it; display-referred (height, width + 44, 3)."""
+    ramp = colormap(np.repeat(np.linspace(1.0, 0.0, height)[:, None], width, axis=1))
+    text = np.zeros((height, 44, 3))
+    top_label, bottom_label = _label(44, top), _label(44, bottom)
+    text[:18] = top_label
+    text[height - 18:] = bottom_label
+    return np.concatenate([ramp[..., :3], text], axis=1)
+
+
 def write_compare(out_dir: Path, name: str, img, ref, result, tol) -> dict:
     """Write ``<name>.png`` (yours | reference | error | FLIP) and ``<name>_yours.exr``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     scale = 2 * tol["fail"]
     from .compare import display
     yours, reference = result.display or (display(np.nan_to_num(img)), display(ref))
+    error = colormap(result.error / scale)[..., :3]
+    bar = colour_bar(error.shape[0], f"{scale:g}")
     panels = [("yours", yours), ("reference", reference),
-              (f"error 0..{scale:g}", colormap(result.error / scale))]
+              ("error", np.concatenate([error, np.full((error.shape[0], 2, 3), 0.5), bar], 1))]
     if result.flip is not None:
         panels.append(("FLIP", colormap(result.flip)))
     pic = images.write(out_dir / f"{name}.png", side_by_side(panels), encoded=True)
