@@ -141,9 +141,9 @@ def _lesson_figure(slide: Slide, out: Path, px: int) -> list[Path]:
     path = lesson.path / "figures" / f"{name}.png"
     if name.startswith("fig_") and lesson.module("figures") is not None:
         where = out.parent / "composites" / lesson.id
-        if lesson.id not in _COMPOSITES:
-            where.mkdir(parents=True, exist_ok=True)
-            _COMPOSITES[lesson.id] = lesson.module("figures").main(where)
+        if where not in _COMPOSITES or not (where / f"{name}.png").is_file():
+            where.mkdir(parents=True, exist_ok=True)         # once per build folder and lesson
+            _COMPOSITES[where] = lesson.module("figures").main(where)
         path = where / f"{name}.png"
     if not path.is_file():
         raise SlidesError(f"slide {slide.name}: {path} does not exist; `playground figures "

@@ -74,6 +74,15 @@ def test_unchanged_slides_are_not_rendered_again_and_only_rebuilds_one(deck):
     assert [s.name for s in one if s.status == "built"] == ["refraction"]
 
 
+def test_a_second_folder_in_the_same_process_gets_its_own_composites(tmp_path):
+    deck = tmp_path / "deck.toml"
+    deck.write_text('title = "t"\nsubtitle = "s"\n[[slide]]\nname = "v"\ntitle = "variants"\n'
+                    'figure = "fresnel/fig_variants"\n')
+    for folder in ("a", "b"):
+        built = slides.build(tmp_path / folder, px=32, deck=deck, progress=False)
+        assert built[0].status == "built" and built[0].images[0].is_file()
+
+
 def test_german_titles_and_a_bad_deck(deck, tmp_path):
     _, slides_de = slides.load(lang="de")
     assert next(s for s in slides_de if s.name == "refraction").title.startswith("Brechung")
