@@ -148,3 +148,14 @@ def test_single_interface_against_the_exact_path():
     assert x[..., :3][cov].sum() < 0.5 * y[..., :3][cov].sum()
     x, y, cov, rel = _refs("slab_straight_single", "slab_straight_exact")
     assert 0.8 * y[..., :3][cov].sum() < x[..., :3][cov].sum() < 0.95 * y[..., :3][cov].sum()
+
+
+def test_a_changed_signature_is_named_not_a_compile_error_elsewhere(tmp_path):
+    """A student who drops fresnel()'s eta gets the signature the starter declares and theirs,
+    from the one check every lesson's GLSL goes through (Context.glsl_with)."""
+    from lesson_helpers import copy_solution, edit, messages, run_check
+    folder = copy_solution(LESSON, tmp_path)
+    edit(folder / "refraction.frag", "float fresnel(float c, float eta)", "float fresnel(float c)")
+    msg = messages(run_check(LESSON, folder), "refract")
+    assert "must define `float fresnel(float c, float eta)`" in msg
+    assert "yours is `float fresnel(float c)`" in msg

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import copy
 import functools
-import re
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -46,21 +45,8 @@ SIGNATURES = {"reflect_dir": ("vec3", "vec3 n, vec3 v"), "paraboloid_st": ("vec3
 
 
 def student_glsl(ctx, names=tuple(SIGNATURES)) -> Source:
-    """lookup.frag, once the functions ``names`` are there with the starter's signatures: a changed
-    return type would otherwise fail to compile in the lesson's own GLSL that calls it, with an
-    error message pointing at a file the student never saw."""
-    src = ctx.glsl("lookup.frag")
-    code = re.sub(r"//[^\n]*|/\*.*?\*/", " ", src.text, flags=re.S)
-    for name in names:
-        ret, args = SIGNATURES[name]
-        params = r"\s*,\s*".join(rf"(?:in\s+)?{a.split()[0]}\s+\w+" for a in args.split(","))
-        if not re.search(rf"\b{ret}\s+{name}\s*\(\s*{params}\s*\)", code):
-            found = re.search(rf"\b(\w+)\s+{name}\s*\(([^)]*)\)", code)
-            yours = f"yours is `{found[1]} {name}({found[2].strip()})`" if found else \
-                "it is not there"
-            raise StudentError(f"lookup.frag must define `{ret} {name}({args})` as in the "
-                               f"starter file; {yours}.")
-    return src
+    """lookup.frag, once the functions ``names`` are there with the starter's signatures."""
+    return ctx.glsl_with("lookup.frag", {n: SIGNATURES[n] for n in names})
 
 
 def probe(ctx):

@@ -3,7 +3,6 @@ the exact paths through a sphere or a slab (the lesson's tracer, made of the stu
 refract_dir() and fresnel()), and the GPU probes of the student's three functions."""
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -24,17 +23,8 @@ SIGNATURES = {"refract_dir": ("vec3", "vec3 v, vec3 n, float eta"),
 
 
 def student_glsl(ctx) -> Source:
-    """refraction.frag, once its three functions are there with the starter's signatures (a
-    changed one would fail to compile in the lesson's GLSL that calls it, pointing at a file
-    the student never saw)."""
-    src = ctx.glsl("refraction.frag")
-    code = re.sub(r"//[^\n]*|/\*.*?\*/", " ", src.text, flags=re.S)
-    for name, (ret, args) in SIGNATURES.items():
-        params = r"\s*,\s*".join(rf"(?:in\s+)?{a.split()[0]}\s+\w+" for a in args.split(","))
-        if not re.search(rf"\b{ret}\s+{name}\s*\(\s*{params}\s*\)", code):
-            raise StudentError(f"refraction.frag must define `{ret} {name}({args})` as in the "
-                               "starter file.")
-    return src
+    """refraction.frag, once its three functions are there with the starter's signatures."""
+    return ctx.glsl_with("refraction.frag", SIGNATURES)
 
 
 def _pipeline(ctx, main, vertex=None, probe=False) -> Pipeline:

@@ -120,6 +120,23 @@ class Context:
             raise StudentError(f"{path} is missing: copy it from the lesson's starter/ folder.")
         return Source(name, path.read_text(encoding="utf-8", errors="replace"))
 
+    def glsl_with(self, name: str, signatures: dict) -> Source:
+        """The student's GLSL file ``name``, once each function of ``signatures`` (name ->
+        (return type, "type arg, ...")) is there as the starter declares it: a changed
+        signature would otherwise fail to compile in the lesson's own GLSL that calls it, with
+        an error pointing at a file the student never saw."""
+        src = self.glsl(name)
+        code = re.sub(r"//[^\n]*|/\*.*?\*/", " ", src.text, flags=re.S)
+        for fn, (ret, args) in signatures.items():
+            params = r"\s*,\s*".join(rf"(?:in\s+)?{a.split()[0]}\s+\w+" for a in args.split(","))
+            if not re.search(rf"\b{ret}\s+{fn}\s*\(\s*{params}\s*\)", code):
+                found = re.search(rf"\b(\w+)\s+{fn}\s*\(([^)]*)\)", code)
+                yours = f"yours is `{found[1]} {fn}({found[2].strip()})`" if found else \
+                    "it is not there"
+                raise StudentError(f"{name} must define `{ret} {fn}({args})` as in the starter "
+                                   f"file; {yours}.")
+        return src
+
     def numeric(self, arr, what: str, ndim: int, length: int | None = None,
                 max_entries: int = 1 << 24) -> np.ndarray:
         """Validate a returned array: numeric, shape, size, finite. Returns float64."""
