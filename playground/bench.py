@@ -42,22 +42,33 @@ def timed_run(built, repeats: int):
             obj.release()
 
 
-def image_errors(img, ref) -> dict:
+def image_errors(img, ref, band=None) -> dict:
     """How far a render is from a reference render over the pixels both cover: per pixel the
     largest channel difference relative to the reference's brightest channel (at least 1e-3),
-    as mean, RMS, 99th percentile and max, and the relative difference of the total light."""
+    as mean, RMS, 99th percentile and max, and the relative difference of the total light;
+    with a mask ``band`` (H, W) — the technique's hard band — also the mean over it."""
     import numpy as np
     cov = (img[..., 3] > 0) & (ref[..., 3] > 0)
     a, b = img[..., :3][cov], ref[..., :3][cov]
     rel = np.abs(a - b).max(axis=1) / np.maximum(b.max(axis=1), 1e-3)
-    return {"mean": float(rel.mean()), "rms": float(np.sqrt((rel ** 2).mean())),
-            "p99": float(np.percentile(rel, 99)), "max": float(rel.max()),
-            "light": float(a.sum() / b.sum() - 1)}
+    out = {"mean": float(rel.mean()), "rms": float(np.sqrt((rel ** 2).mean())),
+           "p99": float(np.percentile(rel, 99)), "max": float(rel.max()),
+           "light": float(a.sum() / b.sum() - 1)}
+    if band is not None:
+        out["band"] = float(rel[band[cov]].mean()) if band[cov].any() else float("nan")
+    return out
 
 
-def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7) -> None:
+def markdown_table(header, rows) -> list[str]:
+    """A Markdown table's lines: the header's cells, the rule, then a line per row of cells."""
+    return (["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            + ["| " + " | ".join(map(str, r)) + " |" for r in rows])
+
+
+def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7,
+                     error: str = "mean relative error") -> None:
     """A lesson's speed against error as a scatter plot: ``points`` of (label, ms per frame,
-    mean relative error), the error on a log axis with errors below ``floor`` on it, and the
+    error — by default the mean relative error), the error on a log axis with errors below ``floor`` on it, and the
     Pareto front (no other point is both faster and more accurate) as a step line."""
     import matplotlib
     matplotlib.use("Agg")
@@ -77,7 +88,7 @@ def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7) -> Non
         ax.legend(fontsize=7, loc="upper right")
     ax.set_yscale("log")
     ax.set_xlabel("ms per frame")
-    ax.set_ylabel(f"mean relative error (floor {floor:g})")
+    ax.set_ylabel(f"{error} (floor {floor:g})")
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=100)

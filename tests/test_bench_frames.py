@@ -37,22 +37,27 @@ def test_scaling_fits_time_against_pixels_and_triangles(tmp_path):
 
 @pytest.mark.parametrize("lesson_id", ["fresnel", "refraction"])
 def test_lesson_speed_against_error_runs_quick(lesson_id, tmp_path):
-    """`playground bench fresnel|refraction --quick`: every variant timed and compared, finite,
-    and the orderings the lesson texts state hold at any size: a finer table is closer, the
-    exact path converges with depth and the single interface is far from it."""
+    """`playground bench fresnel|refraction --quick`: every variant timed and compared with
+    float64 truth, finite, and the orderings the lesson texts state hold at any size: a finer
+    table is closer to the exact F, Schlick is off at grazing angles, the exact path converges
+    with depth and the single interface is far from it."""
     lesson = lessons.get(lesson_id)
     assert lesson.module("bench").main(tmp_path, quick=True) == 0
-    rows = lesson.module("bench").timing(tmp_path, size=96, repeats=2)
-    err = {r["variant"]: r["error"] for r in rows}
-    assert all(r["ms"] > 0 for r in rows)
+    bench_mod = lesson.module("bench")
+    rows = (bench_mod.timing(tmp_path, size=96, repeats=2, quadrature=(256, 4))
+            if lesson_id == "fresnel" else bench_mod.timing(tmp_path, size=96, repeats=2))
+    by = {r["variant"]: r for r in rows}
+    assert all(r["ms"] > 0 and np.isfinite(r["mean"]) for r in rows)
     if lesson_id == "fresnel":
-        sizes = [err[f"F from a table of {n} (float32)"][2] for n in (16, 64, 256)]
+        sizes = [by[f"F from a table of {n} (float32)"]["F_max"] for n in (16, 64, 256)]
         assert sizes == sorted(sizes, reverse=True) and sizes[-1] < 1e-3
-        assert err["F per pixel, schlick"][2] > 0.05
+        assert by["F per pixel, exact"]["F_max"] < 1e-5
+        assert by["F per pixel, schlick"]["F_grazing"] > 0.03
     else:
-        depth = [abs(err[k][2]) for k in err if k.startswith("sphere, exact")]
-        assert depth == sorted(depth, reverse=True) and depth[-2] < 1e-3
-        assert err["sphere, single interface"][2] < -0.3
+        depth = [r["vs_gpu_exact"] for k, r in by.items() if k.startswith("sphere, exact")]
+        assert depth == sorted(depth, reverse=True) and depth[-3] < 1e-3
+        assert by["sphere, single interface"]["light"] < -0.3
+        assert abs(by["sphere, exact, depth 32 (31 inner reflections)"]["light"]) < 0.02
 
 
 def test_grade_throughput_runs_a_small_class(capsys):

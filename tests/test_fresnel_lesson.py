@@ -155,3 +155,23 @@ def test_the_two_variants_differ_where_fresnel_says():
     h, w = diff.shape
     centre, rim = diff[h // 2 - 3:h // 2 + 3, w // 2 - 3:w // 2 + 3].mean(), diff.max()
     assert centre < 0.1 * rim
+
+
+def test_white_furnace_shows_f_against_float64():
+    """In the white furnace without its diffuse term the image is F: the solution's 256-entry
+    table against the exact float64 term at the rasteriser's own normals (the benchmark's F
+    error, as a test): within 1e-4 everywhere, grazing rim included; and the benchmark's
+    float64 image (analytic environment, E/π by quadrature) matches the GPU's light to 1 %."""
+    bench = LESSON.module("bench")
+    sc = copy.deepcopy(LESSON.scene("glass_sphere_blend"))
+    sc.table["size"] = 256
+    white = bench._white(sc)
+    white.name = sc.name + "_white"
+    out = submission.render_submission(LESSON, LESSON.solution_dir, [white, sc])
+    img, f, c = bench.truth(sc, (128, 4))
+    cov = (img[..., 3] > 0) & (out[sc.name][..., 3] > 0)
+    assert np.isfinite(out[white.name]).all()
+    assert np.abs(out[white.name][..., 0] - f)[cov].max() < 1e-4
+    assert (c[cov] < 0.1).any()                                # the rim is in it
+    gpu = out[sc.name][..., :3][cov]
+    assert abs(gpu.sum() / img[..., :3][cov].sum() - 1) < 0.01

@@ -159,3 +159,19 @@ def test_a_changed_signature_is_named_not_a_compile_error_elsewhere(tmp_path):
     msg = messages(run_check(LESSON, folder), "refract")
     assert "must define `float fresnel(float c, float eta)`" in msg
     assert "yours is `float fresnel(float c)`" in msg
+
+
+@pytest.mark.parametrize("name", ["sphere_exact_eta15", "slab_tilted_exact", "sphere_eta15"])
+def test_float64_tracer_agrees_with_the_gpu(name):
+    """The benchmark's float64 truth (the same paths in numpy through the analytic environment)
+    against the GPU's (through its 64² cube map): the median pixel within 2 % (measured 1.1 %,
+    0.01 %, 0.02 %) and the light within 2 % (0.6 %, 0.1 %, 1.4 %); what differs is the map's
+    blur of the sky's thin grid lines."""
+    sc = LESSON.scene(name)
+    ref = LESSON.module("bench").truth(sc)
+    img = LESSON.module("passes").render(sc, Context(LESSON, LESSON.solution_dir, StudentRun(), []))
+    assert np.isfinite(ref).all() and np.isfinite(img).all()
+    cov = (img[..., 3] > 0) & (ref[..., 3] > 0)
+    a, b = img[..., :3][cov], ref[..., :3][cov]
+    assert np.median(np.abs(a - b).max(-1) / np.maximum(b.max(-1), 1e-3)) < 0.02
+    assert abs(a.sum() / b.sum() - 1) < 0.02

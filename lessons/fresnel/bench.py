@@ -14,10 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from playground.bench import image_errors, plot_speed_error, timed_run
+from playground.bench import image_errors, markdown_table, plot_speed_error, timed_run
 from playground.checking import lessons, sandbox
 from playground.checking.submission import Context
-from playground.optics import brdf, metals
+from playground.engine import render
+from playground.optics import brdf, environment, envmap, metals
 
 HERE = Path(__file__).resolve().parent
 SIZES = (8, 16, 32, 64, 128, 256, 1024)
@@ -78,56 +79,130 @@ def _context(lesson, folder, scene):
     return Context(lesson, folder, run, [])
 
 
-def _errors(img, ref):
-    e = image_errors(img, ref)
-    return tuple(e[k] for k in ("mean", "p99", "max"))
+def irradiance_at(normals, res: int = 512, group: int = 8) -> np.ndarray:
+    """E(n)/π of the scenes' environment at each unit normal, float64: the analytic environment
+    (``soft_sun_environment``, no map, no float32) at a res² cube's texel centres, each weighted
+    by its exact solid angle, summed in group × group blocks at their weighted mean direction (as
+    ``mapbuild.irradiance``) — a midpoint quadrature; :func:`quadrature_error` measures it."""
+    dirs, _ = envmap.texel_dirs("cube", res)
+    w = envmap.texel_solid_angles("cube", res)[..., None]
+    k = res // group
+
+    def grouped(x):
+        return x.reshape(6, k, group, k, group, 3).sum(axis=(2, 4)).reshape(-1, 3)
+    lw, d = grouped(environment.soft_sun_environment(dirs) * w), grouped(dirs * w)
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    return np.concatenate([np.maximum(normals[i:i + 256] @ d.T, 0.0) @ lw
+                           for i in range(0, len(normals), 256)]) / np.pi
 
 
-def timing(out: Path, size: int = 512, repeats: int = 30) -> list[dict]:
-    """ms per frame and error of each variant of one scene, in one run: the per-pixel exact F
-    is the reference of the table and Schlick variants, the per-pixel path of the 1999 one."""
+def fresnel_truth(m, c) -> np.ndarray:
+    """(K, 3) float64 F of material table ``m`` at cosines c."""
+    if m.get("kind", "dielectric") == "conductor":
+        n, k = np.asarray(m["n"], float), np.asarray(m["k"], float)
+        return np.stack([brdf.fresnel_conductor(c, n[i], k[i]) for i in range(3)], -1)
+    return np.repeat(brdf.fresnel_dielectric(c, float(m.get("eta", 1.5)))[:, None], 3, 1)
+
+
+def truth(scene, quadrature=(512, 8)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The scene in float64 at the rasteriser's own pixel normals: (image (H, W, 4), F (H, W),
+    n·v (H, W)) — F exact, Lm the analytic environment along the exact r, Ld = k_d·E(n)/π by
+    :func:`irradiance_at`. Nothing of it is a map or a table."""
+    g = render.gbuffer(scene)
+    cov = g["coverage"]
+    n = g["normal"][cov] / np.linalg.norm(g["normal"][cov], axis=1, keepdims=True)
+    v = g["view"][cov]
+    c = np.clip(np.sum(n * v, axis=1), 0.0, 1.0)
+    m = scene.material
+    f = fresnel_truth(m, c)
+    lm = environment.soft_sun_environment(envmap.reflect(v, n))
+    ld = np.asarray(m.get("diffuse", (0, 0, 0)), float) * irradiance_at(n, *quadrature)
+    img = np.zeros((scene.height, scene.width, 4))
+    img[cov, :3] = f * lm + (ld if m.get("variant", "add") == "add" else (1 - f) * ld)
+    img[cov, 3] = 1.0
+    fmap, cmap = np.zeros(cov.shape), np.full(cov.shape, np.nan)
+    fmap[cov], cmap[cov] = f[:, 0], c
+    return img, fmap, cmap
+
+
+def _white(scene):
+    """The scene in the white furnace without its diffuse term: its image is F."""
+    sc = copy.deepcopy(scene)
+    sc.material["diffuse"] = (0.0, 0.0, 0.0)
+    sc.render["environment"] = "white"
+    return sc
+
+
+def _measure(lesson, sc, ctx, ref, repeats) -> dict:
+    """ms per frame, the image's errors against the float64 image and F's against exact F."""
+    img_ref, f_ref, c = ref
+    build = lesson.module("passes").build
+    ms, img = timed_run(build(sc, ctx), repeats)
+    f_img = lesson.module("passes").render(_white(sc), ctx)[..., 0]
+    cov = (img_ref[..., 3] > 0) & (img[..., 3] > 0)
+    df = np.abs(f_img - f_ref)[cov]
+    e = image_errors(img, img_ref)
+    return {"ms": ms, **e,
+            "F_max": float(df.max()), "F_rms": float(np.sqrt((df ** 2).mean())),
+            "F_grazing": float(df[c[cov] < GRAZING].max()),
+            "finite": bool(np.isfinite(img).all() and np.isfinite(f_img).all())}
+
+
+def timing(out: Path, size: int = 512, repeats: int = 30, quadrature=(512, 8)) -> list:
+    """ms per frame and error against float64 truth of each variant of one scene, in one run:
+    F from tables of several sizes and precisions, F computed per pixel (exact, Schlick), and
+    the 1999 two passes on their own mesh."""
     lesson = lessons.get("fresnel")
     base = copy.deepcopy(lesson.scene("glass_sphere_blend"))
     base.width = base.height = size
-    rows, imgs = [], {}
+    ref = truth(base, quadrature)
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name, glsl in _PER_PIXEL.items():
             folder = Path(tmp) / name
             shutil.copytree(lesson.solution_dir, folder)
             (folder / "fresnel.frag").write_text(f"#define ETA {base.material['eta']:.6f}\n"
                                                  + glsl + _SHADE)
-            ms, imgs[name] = timed_run(lesson.module("passes").build(
-                base, _context(lesson, folder, base)), repeats)
-            rows.append({"variant": f"F per pixel, {name}", "ms": ms, "image": name})
+            rows.append({"variant": f"F per pixel, {name}",
+                         **_measure(lesson, base, _context(lesson, folder, base), ref, repeats)})
         for n, prec in ((16, "float32"), (64, "float32"), (256, "float32"), (64, "uint8")):
             sc = copy.deepcopy(base)
             sc.table.update(size=n, precision=prec)
-            ms, imgs[(n, prec)] = timed_run(lesson.module("passes").build(
-                sc, _context(lesson, lesson.solution_dir, sc)), repeats)
-            rows.append({"variant": f"F from a table of {n} ({prec})", "ms": ms,
-                         "image": (n, prec)})
-    for r in rows:
-        r["error"] = _errors(imgs[r["image"]], imgs["exact"])
+            rows.append({"variant": f"F from a table of {n} ({prec})",
+                         **_measure(lesson, sc, _context(lesson, lesson.solution_dir, sc), ref,
+                                    repeats)})
     fixed = copy.deepcopy(lesson.scene("fixed_glass_sphere_blend"))
     fixed.width = fixed.height = size
     pixel = copy.deepcopy(fixed)
     pixel.render["path"] = "pixel"
     ctx = _context(lesson, lesson.solution_dir, fixed)
-    ms_p, img_p = timed_run(lesson.module("passes").build(pixel, ctx), repeats)
-    ms_f, img_f = timed_run(lesson.module("passes").build(fixed, ctx), repeats)
-    rows += [{"variant": "48 × 24 sphere, per pixel", "ms": ms_p, "error": (0.0, 0.0, 0.0)},
-             {"variant": "48 × 24 sphere, the 1999 two passes", "ms": ms_f,
-              "error": _errors(img_f, img_p)}]
-    lines = [f"| {size}², median of {repeats} frames | ms/frame | mean rel. error | 99th pct "
-             "| max |", "|---|---|---|---|---|"]
-    lines += [f"| {r['variant']} | {r['ms']:.2f} | {r['error'][0]:.2e} | {r['error'][1]:.2e} | "
-              f"{r['error'][2]:.2e} |" for r in rows]
-    lines += ["", "Errors of the table and Schlick variants against F computed exactly per "
-              "pixel (glass_sphere_blend, η 1.5), of the 1999 passes against the per-pixel path "
-              "of the same mesh (fixed_glass_sphere_blend)."]
+    ref_mesh = truth(fixed, quadrature)
+    rows += [{"variant": "48 × 24 sphere, per pixel", **_measure(lesson, pixel, ctx, ref_mesh,
+                                                                 repeats)},
+             {"variant": "48 × 24 sphere, the 1999 two passes",
+              **_measure(lesson, fixed, ctx, ref_mesh, repeats)}]
+    lines = markdown_table(
+        [f"{size}², median of {repeats} frames", "ms/frame", "mean rel. error", "RMS", "99th pct",
+         "max", "F: RMS abs", "F: max abs", f"F: max abs, n·v < {GRAZING}"],
+        [[r["variant"], f"{r['ms']:.2f}", *(f"{r[k]:.2e}" for k in ("mean", "rms", "p99", "max")),
+          *(f"{r[k]:.1e}" for k in ("F_rms", "F_max", "F_grazing"))] for r in rows])
+    lines += ["", "Against float64 truth at the rasteriser's own pixel normals (glass_sphere_blend, "
+              "η 1.5; the 1999 rows on their 48 × 24 mesh): the image against exact F, the "
+              "analytic environment along the exact r and E(n)/π by quadrature (the error of the "
+              "image is mostly the 64² environment cube's, the same in every row); F alone "
+              "against the exact term, from the same variant rendered in the white furnace "
+              "without its diffuse term (then its image is F)."]
     (out / "fresnel_timing.md").write_text("\n".join(lines) + "\n")
     (out / "fresnel_timing.json").write_text(json.dumps(rows, indent=1, default=str) + "\n")
     return rows
+
+
+def quadrature_error(res: int, group: int) -> float:
+    """How far :func:`irradiance_at` (res, group) is from a 4× finer quadrature (1024², 4 × 4
+    blocks), relative, max over 64 normals: the float64 reference's own error."""
+    n = environment.directions(np.random.default_rng(1).normal(size=(64, 3)))
+    a, b = irradiance_at(n, res, group), irradiance_at(n, 1024, 4)
+    return float((np.abs(a - b).max(-1) / b.max(-1)).max())
 
 
 def main(out: Path, quick: bool = False, figures: bool = False) -> int:
@@ -154,11 +229,19 @@ def main(out: Path, quick: bool = False, figures: bool = False) -> int:
     text = "\n".join(lines) + "\n"
     (out / "fresnel_speed_error.md").write_text(text)
     print(text)
-    rows = timing(out, size=128 if quick else 512, repeats=5 if quick else 30)
-    plot_speed_error([(r["variant"], r["ms"], r["error"][0]) for r in rows],
-                     out / "fresnel_speed_error.png", "Fresnel: speed against error (512², llvmpipe)")
+    quad = (256, 4) if quick else (512, 8)
+    rows = timing(out, size=128 if quick else 512, repeats=5 if quick else 30, quadrature=quad)
+    with open(out / "fresnel_timing.md", "a") as f:
+        f.write(f"\nE(n)/π by quadrature over {quad[0]}² texels per face in {quad[1]} × "
+                f"{quad[1]} blocks" + (" (its error is measured in the full run)" if quick else
+                f", within {100 * quadrature_error(*quad):.2g} % of a 4× finer one") + ".\n")
+    plot_speed_error([(r["variant"], r["ms"], r["F_rms"]) for r in rows],
+                     out / "fresnel_speed_error.png",
+                     "Fresnel: speed against error vs float64 (512², llvmpipe)",
+                     error="F: RMS abs. error")
     print((out / "fresnel_timing.md").read_text())
-    finite &= all(np.isfinite(r["error"]).all() and np.isfinite(r["ms"]) for r in rows)
+    finite &= all(r["finite"] and np.isfinite([r["ms"], r["mean"], r["F_max"]]).all()
+                  for r in rows)
     if figures:
         (HERE / "figures").mkdir(exist_ok=True)
         for name in ("fresnel_speed_error.md", "fresnel_timing.md", "fresnel_speed_error.png"):

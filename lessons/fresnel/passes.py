@@ -60,12 +60,15 @@ def pixel_pipeline(ctx, main: str, vertex=None, probe=False) -> Pipeline:
 _ENV: dict = {}
 
 
-def environment(res=ENV_RES, irradiance_res=IRRADIANCE_RES):
+def environment(res=ENV_RES, irradiance_res=IRRADIANCE_RES, white=False):
     """The scenes' environment cube maps (radiance, irradiance/π) as arrays and, made once per
-    process and kept (like the cached meshes), as textures."""
-    key = (res, irradiance_res)
+    process and kept (like the cached meshes), as textures. ``white``: the white furnace,
+    radiance 1 everywhere (so E/π = 1), under which a surface without diffuse term shows F."""
+    key = (res, irradiance_res, white)
     if key not in _ENV:
-        radiance, irradiance = environment_cubes(res, irradiance_res)
+        radiance, irradiance = ((np.ones((6, res, res, 3), np.float32),
+                                 np.ones((6, irradiance_res, irradiance_res, 3), np.float32))
+                                if white else environment_cubes(res, irradiance_res))
         _ENV[key] = (radiance, irradiance, CubeTexture(radiance), CubeTexture(irradiance))
     return _ENV[key]
 
@@ -99,7 +102,8 @@ def build(scene, ctx):
         blend = student_blend(ctx, variant)
         n = s.mesh.normals / np.linalg.norm(s.mesh.normals, axis=1, keepdims=True)
         cos_nv = np.clip(np.sum(n * s.camera.view_dir(s.mesh.positions), axis=1), 0.0, 1.0)
-    _, irradiance, radiance_tex, irradiance_tex = environment()
+    _, irradiance, radiance_tex, irradiance_tex = environment(
+        white=scene.render.get("environment", "sky") == "white")
     tex = Texture(table[None], scene.table.get("precision", "float32"))
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
     own = [target, tex]
@@ -186,6 +190,9 @@ class Material(schema.Table, kw_only=True):
 
 class Render(schema.Render, kw_only=True):
     path: Literal["pixel", "fixed"] = "pixel"
+    environment: Annotated[Literal["sky", "white"], schema.Meta(
+        description="sky: the lesson's environment; white: radiance 1 everywhere (the white "
+                    "furnace: with diffuse 0 the image is F itself)")] = "sky"
 
 
 SCENE_TABLES = {"material": Material, "render": Render}
