@@ -118,6 +118,10 @@ def _render_scenes(slide: Slide, px: int, out: Path) -> list[Path]:
 _COMPOSITES: dict = {}
 
 
+class FigureMissing(Exception):
+    """A lesson's composite whose input this machine lacks: the slide is listed as missing."""
+
+
 def _lesson_figure(slide: Slide, out: Path, px: int) -> list[Path]:
     """A lesson's figure, made here from code where code makes it: a figure scene
     (``lessons/LESSON/figures/NAME.toml``) rendered from the solution, a composite of the
@@ -145,6 +149,9 @@ def _lesson_figure(slide: Slide, out: Path, px: int) -> list[Path]:
             where.mkdir(parents=True, exist_ok=True)         # once per build folder and lesson
             _COMPOSITES[where] = lesson.module("figures").main(where)
         path = where / f"{name}.png"
+        if not path.is_file():          # its input is not on this machine (e.g. ../shared/data)
+            raise FigureMissing(f"lessons/{lesson.id}/figures.py made no {name} here (it says "
+                                "why above)")
     if not path.is_file():
         raise SlidesError(f"slide {slide.name}: {path} does not exist; `playground figures "
                           f"{lesson.id}` or `playground bench {lesson.id} --figures` writes it")
@@ -175,8 +182,12 @@ def make_figures(slides, out: Path, px: int, only=None, progress=None) -> None:
         if only is not None and slide.name != only and all(p.is_file() for p in expected):
             slide.status, slide.images = "kept", expected
             continue
-        slide.images = (_render_scenes(slide, px, figs) if slide.scenes
-                        else _lesson_figure(slide, figs, px))
+        try:
+            slide.images = (_render_scenes(slide, px, figs) if slide.scenes
+                            else _lesson_figure(slide, figs, px))
+        except FigureMissing as exc:
+            slide.status = f"missing: {exc}"
+            continue
         slide.status = "built"
         cache[slide.name] = key
     cache_path.write_text(json.dumps(cache, indent=1) + "\n")

@@ -31,14 +31,17 @@ def deck(tmp_path_factory):
 def test_every_slide_of_a_built_lesson_is_there_and_the_others_are_missing(deck):
     out, built = deck
     known = {l.id for l in lessons.all_lessons()}
+    # the two-normal-maps figure needs the photo-scanned map of ../shared/data
+    absent = set() if lessons.get("normal-maps").module("figures").MEASURED.is_file() \
+        else {"normal_maps"}
     for s in built:
         refs = s.scenes + ([s.figure] if s.figure else [])
-        if all(r.split("/")[0] in known for r in refs):
+        if all(r.split("/")[0] in known for r in refs) and s.name not in absent:
             assert s.status == "built" and s.images, s
         else:
             assert s.status.startswith("missing") and not s.images, s
     assert {s.name for s in built if s.status.startswith("missing")} == \
-        {"prefiltered", "glossy_torus", "normal_maps"}
+        {"prefiltered", "glossy_torus"} | absent
 
 
 def test_no_figure_is_blank_or_non_finite(deck):

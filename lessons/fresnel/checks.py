@@ -159,12 +159,9 @@ def _shader_messages(ctx) -> list[str]:
                     preds.setdefault(hint, []).append(pred)
             return preds
         truth = predict()
-        msg, _ = probe_message(got, truth, SHADER_TOL, SHADER_BOUND, mistakes, lambda i, diff: (
-            f"at n = {np.round(rows[0][i], 3)}, v = {np.round(rows[1][i], 3)} (variant "
-            f"{which(i)!r}) yours is {np.round(got[i], 4)}, expected {np.round(truth[i], 4)} "
-            f"(largest error {diff.max():.3g}, tolerance {SHADER_TOL:g}; "
-            f"{int((diff > SHADER_TOL).sum())} of {len(diff)} test inputs are off; "
-            f"k_d = {PROBE_DIFFUSE})."))
+        msg, _ = probe_message(got, truth, SHADER_TOL, SHADER_BOUND, mistakes, lambda i: (
+            f"n = {np.round(rows[0][i], 3)}, v = {np.round(rows[1][i], 3)} (variant "
+            f"{which(i)!r})"), f"k_d = {PROBE_DIFFUSE}")
         if msg:
             msgs.append(f"{label}: {msg}")
     return msgs

@@ -128,12 +128,9 @@ def _shader_messages(ctx) -> list[str]:
                 if pred is not None:
                     preds.setdefault(SHADER_MISTAKES[name].format(size=size), []).append(pred)
             return preds
-        msg, _ = probe_message(out, truth, SHADER_TOL, SHADER_BOUND, mistakes, lambda i, diff: (
-            f"at {where(i)} yours is {np.round(out[i], 4)}, expected {np.round(truth[i], 4)} "
-            f"(largest error {diff.max():.3g}, tolerance {SHADER_TOL:g}; "
-            f"{int((diff > SHADER_TOL).sum())} of {len(diff)} test inputs are off; table of "
-            f"{size} entries, exponent {exponent:g}, light colour "
-            f"{PROBE_MATERIAL['light_color']})."))
+        msg, _ = probe_message(out, truth, SHADER_TOL, SHADER_BOUND, mistakes, where,
+                               f"table of {size} entries, exponent {exponent:g}, light colour "
+                               f"{PROBE_MATERIAL['light_color']}")
         if msg:
             msgs.append(f"phong.frag ({model}): {msg}")
     return msgs

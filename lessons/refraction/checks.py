@@ -59,10 +59,7 @@ def _judge(ctx, which, name, truth, mistakes, v, n, eta, fix) -> list[str]:
                            2 * TOL[name], lambda: {h: [np.reshape(p, (len(got), -1)) for p in
                                                        (m if isinstance(m, list) else [m])]
                                                    for h, m in (mistakes() or {}).items()},
-                           lambda i, diff: (
-        f"at {_rows(v, n, eta, i)} yours is {np.round(got[i], 5)}, expected "
-        f"{np.round(truth[i], 5)} (largest error {diff.max():.3g}, tolerance {TOL[name]:g}; "
-        f"{int((diff > TOL[name]).sum())} of {len(diff)} test inputs are off)."))
+                           lambda i: _rows(v, n, eta, i), digits=5)
     return [f"refraction.frag: {name}: {msg}"] if msg else []
 
 

@@ -143,11 +143,10 @@ def _shader_messages(ctx) -> list[str]:
                 preds.setdefault(hint.format(sizes=_sizes(t1, t2)), []).append(
                     shade_truth(n, l, v, t1, t2, PROBE_MATERIAL, name))
             return preds
-        msg, named = probe_message(got, truth, SHADER_TOL, SHADER_BOUND, mistakes, lambda i, diff: (
-            f"at {_where(n, l, v, i)} yours is {np.round(got[i], 4)}, expected "
-            f"{np.round(truth[i], 4)} (largest error {diff.max():.3g}, tolerance {SHADER_TOL:g}; "
-            f"{int((diff > SHADER_TOL).sum())} of {len(diff)} test inputs are off; light colour "
-            f"{PROBE_MATERIAL['light_color']}, k_s {PROBE_MATERIAL['specular']})."))
+        msg, named = probe_message(got, truth, SHADER_TOL, SHADER_BOUND, mistakes,
+                                   lambda i: _where(n, l, v, i),
+                                   f"light colour {PROBE_MATERIAL['light_color']}, k_s "
+                                   f"{PROBE_MATERIAL['specular']}")
         if msg:     # a named mistake once for all runs; numbers with the run they come from
             msgs.append(f"ts.frag: {msg}" if named else f"ts.frag ({label}): {msg}")
     return msgs

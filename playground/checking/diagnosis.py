@@ -29,17 +29,25 @@ def name_mistake(got, candidates: dict, bound: float, truth_err: float):
     return errs[0][1], errs[0][0]
 
 
-def probe_message(got, truth, tol: float, bound: float, mistakes, numbers):
+def probe_message(got, truth, tol: float, bound: float, mistakes, where, context: str = "",
+                  digits: int = 4):
     """What a probe of a student's shader says, as (message, whether it names a mistake):
     (None, False) when every row of ``got`` is within ``tol`` of ``truth``; else the hint of the
     one modelled mistake that explains it (:func:`name_mistake`; ``mistakes()`` gives the
-    candidates, asked for only then), else ``numbers(i, diff)`` — the numbers of the worst row
-    ``i``, ``diff`` each row's max error."""
+    candidates, asked for only then), else the numbers of the worst row ``i``: its inputs
+    (``where(i)``), yours and the expected value, the largest error, how many rows are off, and
+    the probe's ``context`` (its table, light colour …)."""
     diff = np.abs(np.asarray(got, dtype=np.float64) - truth).max(axis=-1)
     if diff.max() <= tol:
         return None, False
     found = name_mistake(got, mistakes(), bound, float(diff.max()))
-    return (found[0], True) if found else (numbers(int(np.argmax(diff)), diff), False)
+    if found:
+        return found[0], True
+    i = int(np.argmax(diff))
+    return (f"at {where(i)} yours is {np.round(got[i], digits)}, expected "
+            f"{np.round(truth[i], digits)} (largest error {diff.max():.3g}, tolerance {tol:g}; "
+            f"{int((diff > tol).sum())} of {len(diff)} test inputs are off"
+            f"{'; ' + context if context else ''})."), False
 
 
 def combine_material(mat: dict, diff, spec, mistake=None) -> np.ndarray:

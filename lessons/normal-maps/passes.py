@@ -1,0 +1,212 @@
+"""Lesson normal-maps, the passes: the per-pixel path (the student's map_normal() on the
+student's tangent frames, then the pixel-texture tables at the normal's cosines), the 1999
+per-vertex path (the tables at the vertices' own normals: no map), the GPU probe of
+map_normal(), and loading tangent-space maps from PNG (8- or 16-bit) and EXR files."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+
+from playground.checking.submission import StudentError
+from playground.engine import images, schema
+from playground.engine import render as rnd
+from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
+
+from .calls import drawn_uv_scale, mesh_arrays, strength, uses_student_bump, uv_scale, wallpaper
+from .truth import bump_truth, object_map, pixel_tables
+
+HERE = Path(__file__).resolve().parent
+SHADERS = HERE / "shaders"
+CONVENTIONS = ("opengl", "directx")
+
+
+def load_normal_map(path, convention: str = "opengl") -> np.ndarray:
+    """A tangent-space normal map file (PNG 8- or 16-bit, EXR, …) as encoded texels (H, W, 3)
+    float32 in [0, 1], y along +v: a DirectX map (y along −v, "directx") has its green channel
+    inverted. The file's values are data: never gamma-decoded."""
+    path = Path(path)
+    if convention not in CONVENTIONS:
+        raise images.ImageError(f"{path}: normal map convention must be one of {CONVENTIONS}, "
+                                f"got {convention!r}.")
+    px = images.read(path, raw=True)
+    if px.shape[2] < 3:
+        raise images.ImageError(f"{path}: a normal map needs three channels (x, y, z as R, G, B); "
+                                f"this file has {px.shape[2]}. Export it as RGB.")
+    if min(px.shape[:2]) < 2:
+        raise images.ImageError(f"{path}: a normal map of {px.shape[1]} × {px.shape[0]} texels "
+                                "is too small to filter; it needs at least 2 × 2.")
+    px = px[..., :3].astype(np.float32)
+    if not np.isfinite(px).all() or px.min() < -1e-3 or px.max() > 1 + 1e-3:
+        raise images.ImageError(f"{path}: a normal map's texels are encoded (n + 1)/2, in [0, 1]; "
+                                f"this file holds {px.min():.3g} to {px.max():.3g}. Encode it so.")
+    if convention == "directx":
+        px[..., 1] = 1.0 - px[..., 1]
+    return np.clip(px, 0.0, 1.0)
+
+
+def scene_map(scene, ctx) -> tuple[np.ndarray, bool]:
+    """(encoded texels (H, W, 3), object space?) of the scene's [map]."""
+    spec = scene.extra.get("map", {})
+    source = spec.get("source", "wallpaper")
+    if source == "file":
+        base = scene.path.parent if scene.path else Path(".")
+        return load_normal_map(base / spec["path"], spec.get("convention", "opengl")), False
+    if uses_student_bump(scene):
+        what = f"height_to_normals(wallpaper, {strength(scene):g})"
+        n = ctx.numeric(ctx.output(f"bump/{strength(scene):g}", what), what, ndim=3)
+        size = wallpaper().shape
+        if n.shape != (*size, 3):
+            raise StudentError(f"{what} must return ({size[0]}, {size[1]}, 3), a normal per "
+                               f"height texel; yours has shape {n.shape}.")
+        return np.clip((n + 1) / 2, 0.0, 1.0), False
+    if source == "object":                # the pattern's scale baked into the map
+        return object_map(scene.mesh.get("kind"), bump_truth(wallpaper(scale=uv_scale(scene)),
+                                                             strength(scene))), True
+    tangent = bump_truth(wallpaper(), strength(scene))
+    return (tangent + 1) / 2, False
+
+
+def student_tangents(ctx, scene, count) -> np.ndarray:
+    what = f"tangent_frames for scene {scene.name}"
+    t = ctx.numeric(ctx.output(f"{scene.name}/tangents", what), what, ndim=2, length=count)
+    if t.shape[1] != 4:
+        raise StudentError(f"{what} must have shape ({count}, 4): the tangent's x, y, z and the "
+                           f"handedness w per vertex; yours has {t.shape}.")
+    return t
+
+
+def colour_matrix(l, v, size) -> np.ndarray:
+    """The colour matrix of the tables: s0 from n·v, t0 from n·l (the 2D tables' columns and
+    rows), s1 from n·h, each cosine c on its texel centre, c (N − 1)/(2N) + ½."""
+    l, v = (np.asarray(x, float) / np.linalg.norm(x) for x in (l, v))
+    h = (l + v) / np.linalg.norm(l + v)
+    k = (size - 1) / (2 * size)
+    m = np.eye(4)
+    m[:3, :3] = k * np.stack([v, l, h])
+    m[:3, 3] = 0.5
+    return m
+
+
+def tables(scene, s):
+    """The scene's tables as textures (A, C, B) and its colour matrix."""
+    size = int(scene.table.get("size", 256))
+    if not s.camera.orthographic:
+        raise ValueError(f"{scene.path or scene.name}: the pixel-texture tables hold one view "
+                         "direction (a distant viewer): use [camera] projection = "
+                         "\"orthographic\".")
+    light, view = s.lights[0], s.camera.view_dir()
+    a, c, b = pixel_tables(dict(scene.material), light.direction, light.color, view, size)
+    # rows of A and C index n·l and run with t0: GL row r is the uploaded array's row H-1-r
+    texs = [Texture(a[::-1]), Texture(c[::-1]), Texture(b[None])]
+    return texs, colour_matrix(light.direction, view, size)
+
+
+PIXEL = lambda student: Pipeline(  # noqa: E731
+    (Source.file(SHADERS / "tangent.vert"),),
+    (Source.file(SHADERS / "uniforms.glsl"), student, Source.fixed("pixel_texture.glsl"),
+     Source.file(SHADERS / "pixel_main.frag")))
+VERTEX = Pipeline((Source.fixed("pixel_texture.glsl"), Source.file(SHADERS / "vertex.vert")),
+                  (Source.fixed("pixel_texture.glsl"), Source.file(SHADERS / "vertex_main.frag")))
+SIGNATURES = {"map_normal": ("vec3", "vec3 n, vec4 t, vec2 uv")}
+
+
+def build(scene, ctx):
+    """The passes of one scene, ready to run: (passes, target, resources to release)."""
+    s = rnd.setup(scene)
+    path = scene.render.get("path", "pixel")
+    if path == "pixel":                   # before any GL object exists: nothing to release
+        student = ctx.glsl_with("normalmap.frag", SIGNATURES)
+        positions, normals, uvs, faces = mesh_arrays(scene)
+        tangent = student_tangents(ctx, scene, len(positions))
+        encoded, object_space = scene_map(scene, ctx)
+    own = []
+    try:
+        texs, matrix = tables(scene, s)
+        own += texs
+        target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
+        own.append(target)
+        bound = {"u_pt_a": texs[0], "u_pt_c": texs[1], "u_pt_b": texs[2]}
+        uniforms = {**s.uniforms(), "u_colour_matrix": matrix}
+        if path == "pixel":
+            nmap = Texture(encoded, scene.extra.get("map", {}).get("precision", "float32"))
+            own.append(nmap)
+            uniforms.update(u_uv_scale=drawn_uv_scale(scene), u_object_space=int(object_space))
+            # a transient geometry (the student's tangents): run_passes releases it
+            passes = [Pass(PIXEL(student), target, rnd.gpu_geometry(s.mesh, a_tangent=tangent),
+                           uniforms=uniforms,
+                           textures={**bound, "u_normal_map": (nmap, Sampler("linear", "repeat"))})]
+        else:
+            passes = [Pass(VERTEX, target, rnd.gpu_geometry(s.mesh), uniforms=uniforms,
+                           textures=bound)]
+    except BaseException:
+        for obj in own:
+            obj.release()
+        raise
+    ctx.stats[scene.name] = {"path": path, "table_size": int(scene.table.get("size", 256)),
+                             **({"map": f"{encoded.shape[1]} × {encoded.shape[0]}"}
+                                if path == "pixel" else {})}
+    return passes, target, own
+
+
+def render(scene, ctx) -> np.ndarray:
+    return rnd.run_passes(build(scene, ctx))
+
+
+def probe_map_normal(ctx, n, t, uv, texels, object_space) -> np.ndarray:
+    """The student's map_normal() on rows of inputs (one pixel each) with the probe's map
+    ``texels`` (H, W, 3, GL row order: row 0 at v = 0): (K, 3) float64."""
+    student = ctx.glsl_with("normalmap.frag", SIGNATURES)
+    pipe = Pipeline((rnd.FULLSCREEN_VERT,), (Source.file(SHADERS / "uniforms.glsl"), student,
+                                             Source.file(SHADERS / "probe_main.frag")))
+    target = Target(len(n), 1, depth=False)
+    own = [target]
+    try:
+        texs = {}
+        for k, a in (("n", n), ("t", t), ("uv", uv)):
+            texs[f"u_probe_{k}"] = (Texture(np.asarray(a, np.float32)[None]), Sampler("nearest"))
+            own.append(texs[f"u_probe_{k}"][0])
+        nmap = Texture(np.asarray(texels)[::-1])
+        own.append(nmap)
+        run(Pass(pipe, target, rnd.fullscreen_quad(), depth_test=False,
+                 textures={**texs, "u_normal_map": (nmap, Sampler("linear", "repeat"))},
+                 uniforms={"u_object_space": int(object_space)}))
+        return target.read()[0, :, :3].astype(np.float64)
+    finally:
+        for obj in own:
+            obj.release()
+
+
+# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
+class Material(schema.Table, kw_only=True):
+    model: Literal["phong", "torrance-sparrow"] = "phong"
+    exponent: Annotated[float, schema.Meta(gt=0, description="phong: the lobe (r·v)^n")] = 20.0
+    roughness: Annotated[float, schema.Meta(gt=0, description="torrance-sparrow: m")] = 0.3
+    eta: Annotated[float, schema.Meta(gt=0, description="torrance-sparrow: F's index")] = 1.5
+    ambient: schema.Colour = (0.0, 0.0, 0.0)
+    diffuse: schema.Colour
+    specular: schema.Colour
+
+
+class Map(schema.Table, kw_only=True):
+    source: Annotated[Literal["wallpaper", "student_bump", "object", "file"], schema.Meta(
+        description="wallpaper: the procedural height field's tangent-space map; student_bump: "
+                    "your height_to_normals() of it; object: an object-space map of the same "
+                    "for the scene's sphere, torus or quad; file: a tangent-space map file")] = \
+        "wallpaper"
+    strength: Annotated[float, schema.Meta(gt=0, description="height units per texel")] = 4.0
+    uv_scale: Annotated[tuple[float, float], schema.Meta(
+        description="the map's repeats along u and v; negative mirrors (object: the "
+                    "pattern's, baked into the map)")] = (1.0, 1.0)
+    precision: Literal["float32", "float16", "uint8"] = "float32"
+    path: Annotated[str, schema.Meta(description="file: relative to the scene file")] = ""
+    convention: Annotated[Literal["opengl", "directx"], schema.Meta(
+        description="file: y along +v (OpenGL) or -v (DirectX)")] = "opengl"
+
+
+class Render(schema.Render, kw_only=True):
+    path: Literal["pixel", "vertex"] = "pixel"
+
+
+SCENE_TABLES = {"material": Material, "map": Map, "render": Render}
