@@ -66,6 +66,8 @@ def cmd_check(a) -> int:
                          f"lessons/{lesson.id}/starter/).")
     # the student's child process first: it then runs while this one imports and sets up GL
     started = sandbox.start_for(lesson, Path(a.submission))
+    if a.view:
+        _lesson_view(lesson, a.view)        # an unknown name is told before the check, not after
     from .checking.checker import check
     out_dir = None if a.no_images else Path(a.output or OUT / "check" / lesson.id)
     v = check(lesson, Path(a.submission), out_dir, with_flip=not a.no_flip, started=started)
@@ -81,17 +83,39 @@ def cmd_check(a) -> int:
                 show_in_terminal(read(c.images["compare"]))
     if a.view:
         write_views(lesson, out_dir or Path(a.output or OUT / "check" / lesson.id), a.view,
-                    a.term and not a.json)
+                    a.term and not a.json, Path(a.submission))
     return 0 if v.passed else 1
 
 
-def write_views(lesson, out_dir: Path, name: str, term: bool = False) -> list[Path]:
-    """Debug view ``name`` of every scene of the lesson, as ``<scene>.view-<name>.png``."""
+def _lesson_view(lesson, name: str) -> bool:
+    """Whether ``name`` is one of the lesson's own views (False: one of the engine's, which
+    show a scene's inputs); a UsageError naming both lists when it is neither."""
+    from .checking.submission import lesson_views
+    own = lesson_views(lesson)
+    if name in own:
+        return True
+    if name in _VIEW_NAMES:
+        return False
+    raise UsageError(f"--view {name}: there is no such view. Views of every lesson (a scene's "
+                     f"inputs): {', '.join(_VIEW_NAMES)}; lesson {lesson.id}'s own (what your "
+                     "code makes of them): " + (", ".join(f"{k} ({d})" for k, (d, _) in own.items())
+                                                or "none"))
+
+
+def write_views(lesson, out_dir: Path, name: str, term: bool = False,
+                submission: Path | None = None) -> list[Path]:
+    """Debug view ``name`` of every scene of the lesson, as ``<scene>.view-<name>.png``: an
+    engine view of the scene's inputs, or a lesson view made with ``submission``'s code."""
     from .engine import images
-    from .engine.views import view
+    scenes = [lesson.scene(n) for n in lesson.scenes]
+    if _lesson_view(lesson, name):
+        from .checking.submission import render_lesson_view
+        imgs = render_lesson_view(lesson, submission, scenes, name)
+    else:
+        from .engine.views import view
+        imgs = {sc.name: view(sc, name) for sc in scenes}
     written = []
-    for n in lesson.scenes:
-        img = view(lesson.scene(n), name)
+    for n, img in imgs.items():
         written.append(images.write(Path(out_dir) / f"{n}.view-{name}.png", img, encoded=True))
         if term:
             print(f"{n}: view {name}")
@@ -235,8 +259,13 @@ def cmd_render(a) -> int:
     source = Path(a.submission) if a.submission else \
         lesson.require_solution("render SCENE (without --submission)")
     if a.view:
-        from .engine.views import view
-        images.write(a.output, view(sc, a.view), encoded=True)
+        if _lesson_view(lesson, a.view):
+            from .checking.submission import render_lesson_view
+            img = render_lesson_view(lesson, source, [sc], a.view)[sc.name]
+        else:
+            from .engine.views import view
+            img = view(sc, a.view)
+        images.write(a.output, img, encoded=True)
         print(f"wrote {a.output} (view {a.view} of {sc.name}, {sc.width}×{sc.height})")
         return 0
     if a.sweep:
@@ -277,10 +306,35 @@ def cmd_watch(a) -> int:
         raise UsageError(f"{a.submission} is not a folder: pass the folder that holds your "
                          f"{', '.join(lesson.student_files)}.")
     out_dir = Path(a.output or OUT / "watch" / lesson.id)
-    if a.view:              # the scene's inputs: no save changes them, so drawn once
+    # --set: every scene with the changed values, validated now (a bad key stops here, before
+    # any check), drawn with the new code after every save; the verdict stays the unchanged one
+    changed = [lessons.load_scene(lesson.path / "scenes" / f"{n}.toml", a.set)
+               for n in lesson.scenes] if a.set else []
+    lesson_view = bool(a.view) and _lesson_view(lesson, a.view)
+    if a.view and not lesson_view:      # the scene's inputs: no save changes them, so drawn once
         paths = write_views(lesson, out_dir, a.view, a.term)
         print(f"wrote the {a.view} view of {len(paths)} scenes to {out_dir}/")
-    return watch(lesson, Path(a.submission), out_dir, print_verdict, a.term, a.max_runs)
+
+    def after(v):
+        from .checking.submission import StudentError, render_submission
+        from .engine import images
+        from .engine.passes import ShaderError
+        try:
+            if lesson_view:
+                paths = write_views(lesson, out_dir, a.view, a.term, Path(a.submission))
+                print(f"wrote the {a.view} view of {len(paths)} scenes to {out_dir}/")
+            if changed:
+                for name, img in render_submission(lesson, Path(a.submission), changed).items():
+                    images.write(out_dir / f"{name}.set.png", img)
+                    if a.term:
+                        print(f"{name} with {', '.join(a.set)}")
+                        images.show_in_terminal(img)
+                print(f"wrote {len(changed)} scenes with {', '.join(a.set)} to "
+                      f"{out_dir}/<scene>.set.png")
+        except (StudentError, ShaderError) as exc:
+            print(f"[watch] nothing drawn with your new code: {exc}")
+    return watch(lesson, Path(a.submission), out_dir, print_verdict, a.term, a.max_runs,
+                 after=after if (lesson_view or changed) else None)
 
 
 def cmd_figures(a) -> int:
@@ -429,8 +483,10 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--term", action="store_true", help="show the pictures in the terminal")
     s.add_argument("--no-images", action="store_true", help="write no pictures")
     s.add_argument("--no-flip", action="store_true", help="skip the FLIP perceptual metric")
-    s.add_argument("--view", choices=list(_VIEW_NAMES),
-                   help="also write a debug view of every scene (<scene>.view-NAME.png)")
+    s.add_argument("--view", metavar="NAME",
+                   help="also write a debug view of every scene (<scene>.view-NAME.png): its "
+                        "inputs (" + ", ".join(_VIEW_NAMES) + ") or the lesson's own, made "
+                        "with your code (the lesson's README lists them)")
     s.set_defaults(fn=cmd_check)
     s = sub.add_parser("check-all", help="render and check every lesson's reference solution")
     s.set_defaults(fn=cmd_check_all)
@@ -461,9 +517,10 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="TABLE.KEY=VALUE",
                    help="change a scene value (a TOML value, e.g. material.roughness=0.2); "
                         "repeatable; checked by the scene schema")
-    s.add_argument("--view", choices=list(_VIEW_NAMES),
-                   help="a debug view of what the scene feeds a shader, per pixel: "
-                        + ", ".join(_VIEW_NAMES))
+    s.add_argument("--view", metavar="NAME",
+                   help="a debug view, per pixel: what the scene feeds a shader ("
+                        + ", ".join(_VIEW_NAMES) + ") or the lesson's own, made with the "
+                        "submission's code (the lesson's README lists them)")
     s.add_argument("--sweep", type=_sweep, metavar="TABLE.KEY=FROM:TO:N",
                    help="render N values of one key side by side (a contact sheet)")
     s.add_argument("--size", type=_size, metavar="WxH",
@@ -524,8 +581,13 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--term", action="store_true",
                    help="preview the images that do not pass in the terminal")
     s.add_argument("--max-runs", type=int, help="stop after this many checks (scripts, tests)")
-    s.add_argument("--view", choices=list(_VIEW_NAMES),
-                   help="write a debug view of every scene once (<scene>.view-NAME.png)")
+    s.add_argument("--view", metavar="NAME",
+                   help="write a debug view of every scene (<scene>.view-NAME.png): the scene's "
+                        "inputs once, or a lesson's own view after every save")
+    s.add_argument("--set", action="append", metavar="TABLE.KEY=VALUE",
+                   help="after every check, also draw every scene with this value changed "
+                        "(<scene>.set.png; the verdict is the unchanged scenes'); repeatable; "
+                        "checked by the scene schema")
     s.set_defaults(fn=cmd_watch)
     s = sub.add_parser("bench", help="benchmarks (see the README for the figures)")
     s.add_argument("lesson", nargs="?", help="run the lesson's own benchmark (its bench.py)")

@@ -28,10 +28,11 @@ def _preview(v) -> dict:
 
 
 def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False,
-          max_runs: int | None = None, show=print) -> int:
+          max_runs: int | None = None, show=print, after=None) -> int:
     """Check ``folder`` now and after every change, each verdict printed by ``print_verdict(v,
-    out_dir)`` (the CLI's); ``max_runs`` stops after that many checks (for tests and scripts).
-    Returns 0 when the last check passed, 1 when it failed; Ctrl-C stops it quietly."""
+    out_dir)`` (the CLI's), then ``after(v)`` if given (a lesson view made with the new code);
+    ``max_runs`` stops after that many checks (for tests and scripts). Returns 0 when the last
+    check passed, 1 when it failed; Ctrl-C stops it quietly."""
     import watchfiles
     from .checking.checker import check
     from .engine import images
@@ -46,6 +47,8 @@ def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False
             runs += 1
             passed = v.passed
             print_verdict(v, out_dir)
+            if after is not None:
+                after(v)
             now = _preview(v)
             broken = [c.name for c in v.checks
                       if c.kind == "image" and any("not rendered" in m for m in c.messages)]

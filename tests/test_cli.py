@@ -182,3 +182,44 @@ def test_check_and_watch_write_debug_views(tmp_path):
     assert r.returncode == 0 and f"normals view of {len(lesson.scenes)} scenes" in r.stdout, \
         r.stdout + r.stderr
     assert len(list((tmp_path / "w").glob("*.view-normals.png"))) == len(lesson.scenes)
+
+
+def test_a_lessons_own_view_from_check_render_and_watch(tmp_path):
+    """`--view` names a lesson's own view too (made with the submission's code): check and watch
+    write it for every scene (watch after each check), render for one; an unknown name lists both
+    kinds."""
+    lesson = lessons.get("normal-maps")
+    sol = lesson.solution_dir
+    r = pg("check", "normal-maps", sol, "-o", tmp_path / "c", "--view", "map-normal")
+    assert r.returncode == 0, r.stderr
+    assert len(list((tmp_path / "c").glob("*.view-map-normal.png"))) == len(lesson.scenes)
+    r = pg("watch", "normal-maps", sol, "-o", tmp_path / "w", "--view", "tangent",
+           "--max-runs", "1")
+    assert r.returncode == 0 and f"tangent view of {len(lesson.scenes)} scenes" in r.stdout, \
+        r.stdout + r.stderr
+    scene = lesson.path / "scenes" / "torus_ts_wallpaper.toml"
+    r = pg("render", scene, "-o", tmp_path / "t.png", "--view", "table-coords")
+    assert r.returncode == 0 and images.read(tmp_path / "t.png").max() > 0.2, r.stderr
+    r = pg("check", "normal-maps", sol, "-o", tmp_path / "x", "--view", "bogus")
+    assert r.returncode == 2 and "map-normal" in r.stderr and "n.l" in r.stderr, r.stderr
+
+
+def test_watch_set_draws_every_scene_with_the_changed_value(tmp_path):
+    """`watch --set` validates the key before any check (a bad one: exit 2 with the schema's
+    message), and after each check draws every scene with the new value (<scene>.set.png), the
+    verdict being the unchanged scenes'."""
+    lesson = lessons.get("phong-table")
+    r = pg("watch", "phong-table", SOLUTION, "-o", tmp_path / "w", "--set",
+           "material.exponent=3", "--max-runs", "1")
+    assert r.returncode == 0 and "with material.exponent=3" in r.stdout, r.stdout + r.stderr
+    sets = sorted((tmp_path / "w").glob("*.set.png"))
+    assert [p.name for p in sets] == sorted(f"{n}.set.png" for n in lesson.scenes)
+    from playground.checking.submission import render_submission
+    sc = lesson.scene("torus_phong_n5")
+    unchanged = render_submission(lesson, SOLUTION, [sc])[sc.name][..., :3]
+    changed = images.read(tmp_path / "w" / "torus_phong_n5.set.png")[..., :3]
+    assert changed.shape == unchanged.shape and changed.max() > 0.2
+    assert np.abs(changed - np.clip(unchanged, 0, 1)).mean() > 0.005     # n = 3, not 5
+    r = pg("watch", "phong-table", SOLUTION, "-o", tmp_path / "x", "--set",
+           "material.shininess=3", "--max-runs", "1")
+    assert r.returncode == 2 and "shininess" in r.stderr and "[watch]" not in r.stdout, r.stderr

@@ -165,13 +165,11 @@ def test_white_furnace_shows_f_against_float64():
     bench = LESSON.module("bench")
     sc = copy.deepcopy(LESSON.scene("glass_sphere_blend"))
     sc.table["size"] = 256
-    white = bench._white(sc)
-    white.name = sc.name + "_white"
-    out = submission.render_submission(LESSON, LESSON.solution_dir, [white, sc])
+    out = submission.render_submission(LESSON, LESSON.solution_dir, [sc])
+    white = submission.render_lesson_view(LESSON, LESSON.solution_dir, [sc], "fresnel")[sc.name]
     img, f, c = bench.truth(sc, (128, 4))
     cov = (img[..., 3] > 0) & (out[sc.name][..., 3] > 0)
-    assert np.isfinite(out[white.name]).all()
-    assert np.abs(out[white.name][..., 0] - f)[cov].max() < 1e-4
+    assert np.abs(white[..., 0] - f)[cov].max() < 1e-4
     assert (c[cov] < 0.1).any()                                # the rim is in it
     gpu = out[sc.name][..., :3][cov]
     assert abs(gpu.sum() / img[..., :3][cov].sum() - 1) < 0.01

@@ -3,7 +3,7 @@ G-buffer — finite, not blank, black off the mesh, and what they say they are."
 import numpy as np
 import pytest
 
-from playground.checking import lessons
+from playground.checking import lessons, submission
 from playground.engine import images, render, views
 
 SCENES = [(l.id, l.scenes[0]) for l in lessons.all_lessons()]
@@ -49,3 +49,45 @@ def test_an_unknown_view_is_named(tmp_path):
         views.view(lessons.get("phong-table").scene("torus_phong_n5"), "tangents")
     from playground import cli
     assert set(cli._VIEW_NAMES) == set(views.VIEWS)
+
+
+LESSON_VIEWS = [(l.id, name) for l in lessons.all_lessons()
+                for name in submission.lesson_views(l)]
+
+
+@pytest.mark.parametrize("lesson_id,name", LESSON_VIEWS)
+def test_every_lesson_view_renders(lesson_id, name):
+    """A lesson's own views (made with the solution's code here) of every scene: the scene's
+    size, finite, display colours in [0, 1], not blank (not all black; a slab seen straight on
+    has one F everywhere, so not "not flat")."""
+    lesson = lessons.get(lesson_id)
+    scenes = [lesson.scene(n) for n in lesson.scenes]
+    for sc_name, img in submission.render_lesson_view(lesson, lesson.solution_dir, scenes,
+                                                      name).items():
+        sc = lesson.scene(sc_name)
+        assert img.shape == (sc.height, sc.width, 3) and np.isfinite(img).all(), sc_name
+        assert 0 <= img.min() and 0.01 < img.max() <= 1, sc_name
+
+
+def test_lesson_views_show_what_they_name():
+    """F of glass head-on is 0.04 (fresnel's view and refraction's), and refract_dir() at a
+    sphere's centre seen straight on goes on straight (t = −v); a normal map's normal is unit."""
+    for lesson_id, scene in (("fresnel", "glass_sphere_blend"), ("refraction", "sphere_eta15")):
+        lesson = lessons.get(lesson_id)
+        sc = lesson.scene(scene)
+        img = submission.render_lesson_view(lesson, lesson.solution_dir, [sc], "fresnel")[scene]
+        g = render.gbuffer(sc)
+        nv = np.sum(g["normal"] * g["view"], -1)
+        centre = g["coverage"] & (nv > 0.995)
+        assert centre.any() and np.abs(img[centre] - 0.04).max() < 2e-3, lesson_id
+    lesson = lessons.get("refraction")
+    sc = lesson.scene("sphere_eta15")
+    t = submission.render_lesson_view(lesson, lesson.solution_dir, [sc], "refract")[sc.name]
+    g = render.gbuffer(sc)
+    centre = g["coverage"] & (np.sum(g["normal"] * g["view"], -1) > 0.999)
+    assert np.abs(t[centre] * 2 - 1 + g["view"][centre]).max() < 0.02
+    lesson = lessons.get("normal-maps")
+    sc = lesson.scene("sphere_phong_wallpaper")
+    n = submission.render_lesson_view(lesson, lesson.solution_dir, [sc], "map-normal")[sc.name]
+    cov = render.gbuffer(sc)["coverage"]
+    assert np.abs(np.linalg.norm(n[cov] * 2 - 1, axis=-1) - 1).max() < 0.01

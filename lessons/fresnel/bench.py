@@ -125,20 +125,12 @@ def truth(scene, quadrature=(512, 8)) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return img, fmap, cmap
 
 
-def _white(scene):
-    """The scene in the white furnace without its diffuse term: its image is F."""
-    sc = copy.deepcopy(scene)
-    sc.material["diffuse"] = (0.0, 0.0, 0.0)
-    sc.render["environment"] = "white"
-    return sc
-
-
 def _measure(lesson, sc, ctx, ref, repeats) -> dict:
     """ms per frame, the image's errors against the float64 image and F's against exact F."""
     img_ref, f_ref, c = ref
     build = lesson.module("passes").build
     ms, img = timed_run(build(sc, ctx), repeats)
-    f_img = lesson.module("passes").render(_white(sc), ctx)[..., 0]
+    f_img = lesson.module("passes").VIEWS["fresnel"][1](sc, ctx)[..., 0]
     cov = (img_ref[..., 3] > 0) & (img[..., 3] > 0)
     df = np.abs(f_img - f_ref)[cov]
     e = image_errors(img, img_ref)

@@ -3,12 +3,13 @@ passes (a diffuse pass, then the mirror pass weighted by the F table and blended
 student's factors), and the GPU probe of the student's shade()."""
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
 
-from playground.checking.submission import StudentError
+from playground.checking.submission import StudentError, render_view
 from playground.engine import render as rnd
 from playground.engine import schema
 from playground.engine.passes import (Blend, CubeTexture, Pass, Pipeline, Sampler, Source, Target,
@@ -150,6 +151,19 @@ def render(scene, ctx) -> np.ndarray:
     img = rnd.run_passes(build(scene, ctx))
     img[..., 3] = (img[..., 3] > 0).astype(np.float32)        # coverage (blended passes add alpha)
     return img
+
+
+def _without_diffuse(scene):
+    sc = copy.deepcopy(scene)
+    sc.material["diffuse"] = (0.0, 0.0, 0.0)
+    return sc
+
+
+# the lesson's debug views (`--view NAME` on render, check and watch): made with the student's code
+VIEWS = {"fresnel": ("F alone: your shade() (or the 1999 passes with your table and blend "
+                     "factors) in a white furnace without the diffuse term",
+                     render_view(lambda sc, ctx: render(_without_diffuse(sc), ctx),
+                                 environment="white"))}
 
 
 def probe_shade(ctx, n, v, table, diffuse, variant) -> np.ndarray:

@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 
 import numpy as np
 
-from playground.checking.submission import StudentError
+from playground.checking.submission import StudentError, render_view
 from playground.engine import images, schema
 from playground.engine import render as rnd
 from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
@@ -132,7 +132,8 @@ def build(scene, ctx):
         if path == "pixel":
             nmap = Texture(encoded, scene.extra.get("map", {}).get("precision", "float32"))
             own.append(nmap)
-            uniforms.update(u_uv_scale=drawn_uv_scale(scene), u_object_space=int(object_space))
+            uniforms.update(u_uv_scale=drawn_uv_scale(scene), u_object_space=int(object_space),
+                            u_output=OUTPUTS.index(scene.render.get("output", "shade")))
             # a transient geometry (the student's tangents): run_passes releases it
             passes = [Pass(PIXEL(student), target, rnd.gpu_geometry(s.mesh, a_tangent=tangent),
                            uniforms=uniforms,
@@ -152,6 +153,20 @@ def build(scene, ctx):
 
 def render(scene, ctx) -> np.ndarray:
     return rnd.run_passes(build(scene, ctx))
+
+
+OUTPUTS = ("shade", "normal", "tangent", "coords")
+
+
+# the lesson's debug views (`--view NAME` on render, check and watch): made with the student's code
+VIEWS = {
+    "map-normal": ("the normal your map_normal() returns, as (n + 1)/2",
+                   render_view(render, path="pixel", output="normal")),
+    "tangent": ("your tangent frames' T, interpolated, as (T + 1)/2; half as bright where w = -1",
+                render_view(render, path="pixel", output="tangent")),
+    "table-coords": ("the tables' coordinates at your normal: n·v red, n·l green, n·h blue "
+                     "(0 at -1, 1 at +1)", render_view(render, path="pixel", output="coords")),
+}
 
 
 def probe_map_normal(ctx, n, t, uv, texels, object_space) -> np.ndarray:
@@ -207,6 +222,8 @@ class Map(schema.Table, kw_only=True):
 
 class Render(schema.Render, kw_only=True):
     path: Literal["pixel", "vertex"] = "pixel"
+    output: Annotated[Literal["shade", "normal", "tangent", "coords"], schema.Meta(
+        description="pixel path: the shading, or a debug view (the lesson's VIEWS)")] = "shade"
 
 
 SCENE_TABLES = {"material": Material, "map": Map, "render": Render}

@@ -83,6 +83,18 @@ def render(scene, ctx) -> np.ndarray:
     return rnd.run_passes(build(scene, ctx))
 
 
+def _table_view(scene, ctx) -> np.ndarray:
+    from playground.engine.views import curve
+    what = f"phong_table({float(scene.material['exponent']):g}, {table_size(scene)})"
+    return curve(ctx.numeric(ctx.output(table_key(scene), what), what, ndim=1), scene.width,
+                 scene.height)
+
+
+# the lesson's debug views (`--view NAME` on render, check and watch): made with the student's code
+VIEWS = {"table": ("your phong_table() for the scene: its entries from c = -1 (left) to +1 "
+                   "(right), each as high as its value over the largest", _table_view)}
+
+
 def probe_shade(ctx, n, l, v, table, material, exponent, models) -> dict:
     """The student's shade() run on rows of inputs (one pixel each), per model: (N, 3) float64."""
     pipe = pixel_pipeline(ctx, "probe_main.frag", vertex=(rnd.FULLSCREEN_VERT,))

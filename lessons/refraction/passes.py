@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 
 import numpy as np
 
-from playground.checking.submission import StudentError
+from playground.checking.submission import StudentError, render_view
 from playground.engine import render as rnd
 from playground.engine import schema
 from playground.engine.passes import CubeTexture, Pass, Pipeline, Sampler, Source, Target, \
@@ -63,7 +63,8 @@ def build(scene, ctx):
     """The passes of one scene, ready to run: (passes, target, resources to release)."""
     s = rnd.setup(scene)
     path = scene.render.get("path", "pixel")
-    uniforms = {**s.uniforms(), "u_eta": float(scene.material.get("eta", 1.5))}
+    uniforms = {**s.uniforms(), "u_eta": float(scene.material.get("eta", 1.5)),
+                "u_output": OUTPUTS.index(scene.render.get("output", "shade"))}
     if path == "exact":                     # before any GL object exists: nothing to release
         uniforms.update(_object_uniforms(scene, s),
                         u_depth=int(scene.extra.get("trace", {}).get("depth", 8)))
@@ -77,6 +78,18 @@ def build(scene, ctx):
 
 def render(scene, ctx) -> np.ndarray:
     return rnd.run_passes(build(scene, ctx))
+
+
+OUTPUTS = ("shade", "refract", "fresnel")
+
+
+# the lesson's debug views (`--view NAME` on render, check and watch): made with the student's code
+VIEWS = {
+    "refract": ("your refract_dir(v, n, η) as (t + 1)/2, black under total internal reflection",
+                render_view(render, path="pixel", output="refract")),
+    "fresnel": ("your fresnel(n·v, η) as grey: 0 black, 1 white",
+                render_view(render, path="pixel", output="fresnel")),
+}
 
 
 def probe(ctx, which: int, v, n, eta) -> np.ndarray:
@@ -105,6 +118,8 @@ class Material(schema.Table, kw_only=True):
 
 class Render(schema.Render, kw_only=True):
     path: Literal["pixel", "exact"] = "pixel"
+    output: Annotated[Literal["shade", "refract", "fresnel"], schema.Meta(
+        description="pixel path: the shading, or a debug view (the lesson's VIEWS)")] = "shade"
 
 
 class Trace(schema.Table, kw_only=True):

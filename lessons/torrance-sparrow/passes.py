@@ -32,6 +32,24 @@ def read_table(ctx, key, what, size=2):
     return t
 
 
+def _table_view(which):
+    def view(scene, ctx):
+        from playground.engine.views import table_image
+        keys = table_keys(scene)
+        m, eta, size = keys[2]
+        what = f"t1_table({m:g}, {eta:g}, {size})" if which == 0 else f"t2_table({m:g}, {size})"
+        return table_image(read_table(ctx, keys[which], what), scene.width, scene.height)
+    return view
+
+
+# the lesson's debug views (`--view NAME` on render, check and watch): made with the student's code
+VIEWS = {
+    "t1": ("your T1 for the scene: cos θ to the right, cos δ upwards (0 to 1), magma on a log scale "
+           "over four decades below its largest", _table_view(0)),
+    "t2": ("your T2 for the scene: cos α to the right, cos β upwards, as t1", _table_view(1)),
+}
+
+
 # ---- render ------------------------------------------------------------------------------------
 def table_texture(t, precision) -> Texture:
     """Table T[i, j] as a texture with s ↔ i and t ↔ j (Texture takes rows top first)."""

@@ -171,12 +171,9 @@ def check_files(lesson, submission: Path) -> tuple[Check | None, list[str]]:
     return None, []
 
 
-def render_submission(lesson, submission, scenes) -> dict:
-    """Render scenes with a submission's files (the solution for references and figures).
-
-    Raises StudentError or ShaderError with the first problem; used where a picture is wanted and
-    a partial result is no use.
-    """
+def submission_context(lesson, submission, scenes) -> Context:
+    """A submission's files run for ``scenes`` (its Python in the sandbox): the Context a lesson's
+    passes render with. Raises StudentError with the first problem."""
     submission = Path(submission)
     file_check, missing = check_files(lesson, submission)
     if file_check:
@@ -185,6 +182,43 @@ def render_submission(lesson, submission, scenes) -> dict:
     run = sandbox.run(lesson, submission, scenes, py) if py else sandbox.StudentRun()
     if run.fatal:
         raise StudentError(run.fatal)
-    ctx = Context(lesson, submission, run, [])
+    return Context(lesson, submission, run, [])
+
+
+def render_submission(lesson, submission, scenes) -> dict:
+    """Render scenes with a submission's files (the solution for references and figures).
+
+    Raises StudentError or ShaderError with the first problem; used where a picture is wanted and
+    a partial result is no use.
+    """
+    ctx = submission_context(lesson, submission, scenes)
     render = lesson.hook("render")
     return {sc.name: render(sc, ctx) for sc in scenes}
+
+
+def lesson_views(lesson) -> dict:
+    """A lesson's own debug views, ``VIEWS`` in its passes.py: name -> (what it shows,
+    ``fn(scene, ctx) -> (H, W, 3)`` display colours in [0, 1]) — what the student's code makes
+    of the scene (a term, a vector, a table), where the engine's views show its inputs."""
+    mod = lesson.module("passes")
+    return dict(getattr(mod, "VIEWS", {})) if mod else {}
+
+
+def render_view(render, **render_keys):
+    """A lesson view that is the scene rendered by the lesson's ``render`` with its ``[render]``
+    table changed (``output="normal"`` …: a debug mode of the lesson's own shader)."""
+    import copy
+
+    def view(scene, ctx):
+        sc = copy.deepcopy(scene)
+        sc.render.update(render_keys)
+        return render(sc, ctx)[..., :3]
+    return view
+
+
+def render_lesson_view(lesson, submission, scenes, name) -> dict:
+    """Scene name -> lesson view ``name`` of it, made with the submission's code."""
+    ctx = submission_context(lesson, submission, scenes)
+    fn = lesson_views(lesson)[name][1]
+    return {sc.name: np.clip(np.nan_to_num(np.asarray(fn(sc, ctx), dtype=np.float32)[..., :3],
+                                           nan=1.0), 0.0, 1.0) for sc in scenes}

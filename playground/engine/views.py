@@ -78,3 +78,31 @@ def view(scene, name: str) -> np.ndarray:
     x = _inputs(scene)
     img = np.asarray(VIEWS[name][1](x), dtype=np.float64)
     return np.where(x["cov"][..., None], img, 0.0)
+
+
+# ---- pictures of a lesson's tables (for the lessons' own views) -------------------------------
+def curve(values, width: int, height: int) -> np.ndarray:
+    """A 1D table as a picture (height, width, 3): its entries left to right, each column filled
+    from the bottom up to the entry's value over the table's largest (the maximum reaches the
+    top; negative entries, which no lobe has, in red from the middle down)."""
+    t = np.asarray(values, dtype=np.float64).ravel()
+    col = t[np.minimum((np.arange(width) * len(t)) // width, len(t) - 1)]
+    top = max(float(np.abs(col).max()), 1e-300)
+    y = (np.arange(height)[::-1] + 0.5)[:, None] / height             # 0 at the bottom row
+    img = np.zeros((height, width, 3))
+    img[y < np.maximum(col, 0) / top] = (0.9, 0.9, 0.9)
+    img[(y > 0.5 + col / (2 * top)) & (y < 0.5) & (col < 0)] = (0.9, 0.2, 0.2)
+    return img
+
+
+def table_image(table, width: int, height: int) -> np.ndarray:
+    """A 2D table T[i, j] as a picture: i to the right, j upwards, values through the magma map
+    on a log scale over four decades below the table's largest (bright), so that a peak (a
+    small roughness's D) does not hide the rest; 0 and below black, NaN white."""
+    t = np.asarray(table, dtype=np.float64)
+    i = np.minimum((np.arange(width) * t.shape[0]) // width, t.shape[0] - 1)
+    j = np.minimum((np.arange(height)[::-1] * t.shape[1]) // height, t.shape[1] - 1)
+    a = t[i[None, :], j[:, None]]
+    top = np.nanmax(np.abs(a)) if np.isfinite(a).any() else 1.0
+    rel = np.where(a > 0, a, 1e-300) / max(top, 1e-300)
+    return colormap(np.where(np.isnan(a), 1.0, np.clip(1 + np.log10(rel) / 4, 0.0, 1.0)))

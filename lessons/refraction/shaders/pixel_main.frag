@@ -4,6 +4,8 @@
 uniform vec3 u_eye;
 uniform vec3 u_forward;
 uniform int u_orthographic;
+uniform int u_output;           // 0 shade(); debug views: 1 refract_dir() as (t + 1)/2 (black
+                                // under TIR), 2 fresnel(n·v) as grey
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -15,5 +17,9 @@ void main() {
     vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
     n = normalize(n);
     if (dot(n, v) < 0.0) n = gl_FrontFacing ? normalize(n - dot(n, v) * v) : -n;
-    frag_color = vec4(shade(n, v), 1.0);
+    vec3 t = refract_dir(v, n, u_eta);
+    vec3 c = u_output == 0 ? shade(n, v)
+           : u_output == 1 ? (t == vec3(0.0) ? vec3(0.0) : 0.5 * t + 0.5)
+           : vec3(fresnel(max(dot(n, v), 0.0), u_eta));
+    frag_color = vec4(c, 1.0);
 }
