@@ -313,3 +313,23 @@ def test_object_and_tangent_space_maps_agree(kind):
     x, y = a[..., :3][cov], b[..., :3][cov]
     assert np.median(np.abs(x - y).max(-1) / np.maximum(y.max(-1), 1e-3)) < 0.002
     assert abs(x.sum() / y.sum() - 1) < 0.001
+
+
+def test_renormalised_after_mip_mapping():
+    """The mip-mapped sphere (the map minified about twice, its levels 2 × 2 box means, which
+    shorten the normals): the normal the solution's map_normal() returns is unit everywhere
+    (within 1e-4), the unrenormalising submission's short everywhere (measured 0.06–3.3 %,
+    median 0.9 %), and its image fails (the highlight 14 % too dark)."""
+    sc = LESSON.scene("sphere_mipmapped")
+    cov = (references_of("sphere_mipmapped")[..., 3] > 0)
+    good, bad = (submission.render_lesson_view(LESSON, folder, [sc], "map-normal")[sc.name]
+                 for folder in (LESSON.solution_dir, SUBMISSIONS / "glsl_no_renormalise"))
+    length = lambda img: np.linalg.norm(img[cov] * 2 - 1, axis=-1)   # noqa: E731
+    assert np.abs(length(good) - 1).max() < 1e-4
+    assert length(bad).max() < 0.9996 and np.median(length(bad)) < 0.995
+    assert not get(verdict(SUBMISSIONS / "glsl_no_renormalise"), "image: sphere_mipmapped").passed
+
+
+def references_of(name):
+    from playground.checking import references
+    return references.load(LESSON)[name]

@@ -130,14 +130,17 @@ def build(scene, ctx):
         bound = {"u_pt_a": texs[0], "u_pt_c": texs[1], "u_pt_b": texs[2]}
         uniforms = {**s.uniforms(), "u_colour_matrix": matrix}
         if path == "pixel":
-            nmap = Texture(encoded, scene.extra.get("map", {}).get("precision", "float32"))
+            spec = scene.extra.get("map", {})
+            mip = bool(spec.get("mipmaps", False))
+            nmap = Texture(encoded, spec.get("precision", "float32"), mipmaps=mip)
             own.append(nmap)
             uniforms.update(u_uv_scale=drawn_uv_scale(scene), u_object_space=int(object_space),
                             u_output=OUTPUTS.index(scene.render.get("output", "shade")))
             # a transient geometry (the student's tangents): run_passes releases it
             passes = [Pass(PIXEL(student), target, rnd.gpu_geometry(s.mesh, a_tangent=tangent),
                            uniforms=uniforms,
-                           textures={**bound, "u_normal_map": (nmap, Sampler("linear", "repeat"))})]
+                           textures={**bound, "u_normal_map": (
+                               nmap, Sampler("trilinear" if mip else "linear", "repeat"))})]
         else:
             passes = [Pass(VERTEX, target, rnd.gpu_geometry(s.mesh), uniforms=uniforms,
                            textures=bound)]
@@ -215,6 +218,8 @@ class Map(schema.Table, kw_only=True):
         description="the map's repeats along u and v; negative mirrors (object: the "
                     "pattern's, baked into the map)")] = (1.0, 1.0)
     precision: Literal["float32", "float16", "uint8"] = "float32"
+    mipmaps: Annotated[bool, schema.Meta(
+        description="mip-map the map (2 × 2 box levels) and filter trilinearly")] = False
     path: Annotated[str, schema.Meta(description="file: relative to the scene file")] = ""
     convention: Annotated[Literal["opengl", "directx"], schema.Meta(
         description="file: y along +v (OpenGL) or -v (DirectX)")] = "opengl"

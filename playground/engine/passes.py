@@ -56,7 +56,8 @@ DOUBLE = Blend("dst_color", "one")         # glBlendFunc(GL_DST_COLOR, GL_ONE): 
 
 @dataclass(frozen=True)
 class Sampler:
-    filter: str = "linear"                 # "linear" (bilinear) or "nearest"
+    filter: str = "linear"                 # "linear" (bilinear), "nearest", or "trilinear"
+    #                                        (GL_LINEAR_MIPMAP_LINEAR: a Texture made with mipmaps)
     wrap: str = "clamp"                    # "clamp" (GL_CLAMP_TO_EDGE), "repeat", or "border":
     #                                        GL_CLAMP_TO_BORDER with a transparent black border
     # cube maps only: filter across face edges (GL_TEXTURE_CUBE_MAP_SEAMLESS). GL makes this one
@@ -156,10 +157,13 @@ class Texture:
     """A 2D texture made from a top-row-first array (H, W[, C]); UV (0, 0) is the bottom-left texel.
 
     ``precision`` is the texel format: "float32", "float16" or "uint8" (8-bit unsigned normalised,
-    values clamped to [0, 1] and rounded as the 1999 hardware did).
+    values clamped to [0, 1] and rounded as the 1999 hardware did). ``mipmaps``: every level down
+    to 1 × 1, each the 2 × 2 box average of the one above computed here in float64 (not by the
+    driver, whose filter GL leaves open), then stored in ``precision``; both sides a power of two.
+    Sample it with ``Sampler("trilinear")``.
     """
 
-    def __init__(self, array, precision: str = "float32"):
+    def __init__(self, array, precision: str = "float32", mipmaps: bool = False):
         a = np.asarray(array, dtype=np.float64)
         if a.ndim == 1:
             a = a[None, :]
@@ -173,6 +177,22 @@ class Texture:
         self.gl = gpu.context().texture((a.shape[1], a.shape[0]), a.shape[2], data.tobytes(),
                                         dtype=_DTYPES[precision])
         _made(self)
+        if mipmaps:
+            h, w = a.shape[:2]
+            if h & (h - 1) or w & (w - 1):
+                self.release()
+                raise ValueError(f"a mip-mapped texture needs sides that are powers of two, got "
+                                 f"{w} × {h}")
+            self.gl.build_mipmaps()              # allocates the levels; each is written below
+            level, k = a[::-1], 0
+            while level.shape[0] > 1 or level.shape[1] > 1:
+                hh, ww = max(level.shape[0] // 2, 1), max(level.shape[1] // 2, 1)
+                level = level.reshape(hh, level.shape[0] // hh, ww, level.shape[1] // ww,
+                                      -1).mean(axis=(1, 3))
+                k += 1
+                texels = _texels(level, precision)
+                self.gl.write(texels.tobytes(), level=k)
+                self.nbytes += texels.nbytes
 
     def release(self):
         if _released(self):
@@ -307,9 +327,11 @@ def _sampler(desc: Sampler):
     s = _SAMPLERS.get(desc)
     if s is None:
         import moderngl
-        filt = moderngl.LINEAR if desc.filter == "linear" else moderngl.NEAREST
+        filt = {"linear": (moderngl.LINEAR, moderngl.LINEAR),
+                "nearest": (moderngl.NEAREST, moderngl.NEAREST),
+                "trilinear": (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)}[desc.filter]
         rep = desc.wrap == "repeat"
-        s = gpu.context().sampler(repeat_x=rep, repeat_y=rep, repeat_z=rep, filter=(filt, filt))
+        s = gpu.context().sampler(repeat_x=rep, repeat_y=rep, repeat_z=rep, filter=filt)
         if desc.wrap == "border":
             s.border_color = (0.0, 0.0, 0.0, 0.0)     # moderngl: also selects CLAMP_TO_BORDER
         _SAMPLERS[desc] = s
