@@ -1,8 +1,9 @@
 """``playground watch LESSON DIR``: check again whenever a file in DIR is saved.
 
 One warm process: the GL context, the lesson's modules, references and compiled pipelines stay
-loaded between saves, so a save costs the student's Python (a fresh sandboxed child, since the
-code changed) and the checks themselves. File events come from watchfiles (debounced: an
+loaded between saves, and the next save's sandboxed child is started after each check (its
+interpreter, numpy and the lesson's calls loaded, the student's files not yet read), so a save
+costs copying the files, the student's Python and the checks themselves. File events come from watchfiles (debounced: an
 editor's save is often several writes). When a save breaks the shader, the verdict says where
 (the student's file and line) and the preview keeps the last render that worked.
 """
@@ -14,6 +15,7 @@ from pathlib import Path
 
 DEBOUNCE_MS = 150       # the longest a burst of writes (one save) is grouped over
 STEP_MS = 20           # quiet this long after a write: the save is complete
+GONE_MS = 500          # how often the watcher looks whether the folder is still there
 
 
 def _preview(v) -> dict:
@@ -34,16 +36,20 @@ def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False
     ``max_runs`` stops after that many checks (for tests and scripts). Returns 0 when the last
     check passed, 1 when it failed; Ctrl-C stops it quietly."""
     import watchfiles
+    from .checking import sandbox
     from .checking.checker import check
     from .engine import images
     last_good: dict = {}
     runs = 0
     passed = False
+    held = None             # the next save's child, started ahead (interpreter, numpy loaded)
     try:
         changes = None
         while True:
             t = time.perf_counter()
-            v = check(lesson, folder, out_dir)
+            started = held.release() if held is not None else False
+            held = None
+            v = check(lesson, folder, out_dir, started=started)
             runs += 1
             passed = v.passed
             print_verdict(v, out_dir)
@@ -68,10 +74,19 @@ def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False
             sys.stdout.flush()
             if max_runs is not None and runs >= max_runs:
                 return 0 if passed else 1
+            try:
+                held = sandbox.start_for(lesson, folder, hold=True)
+            except OSError:
+                held = None                 # the save starts its own, as check does
             changes = None
             try:
+                # an empty batch every GONE_MS: a folder removed just as a check started gives
+                # the watcher no event at all (it then watched an emptied folder), so look
                 for batch in watchfiles.watch(folder, debounce=DEBOUNCE_MS, step=STEP_MS,
-                                              raise_interrupt=False, recursive=False):
+                                              raise_interrupt=False, recursive=False,
+                                              rust_timeout=GONE_MS, yield_on_timeout=True):
+                    if not folder.is_dir():
+                        raise FileNotFoundError(folder)
                     names = {Path(p).name for _, p in batch}
                     if names & set(lesson.student_files):
                         changes = names & set(lesson.student_files)
@@ -85,3 +100,6 @@ def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False
                 return 1
     except KeyboardInterrupt:
         return 0 if passed else 1
+    finally:
+        if held is not None:
+            held.cancel()

@@ -86,3 +86,23 @@ def test_an_installed_copy_of_the_package_is_not_in_the_student_sandbox(tmp_path
     cmd = bwrap.command("student", [sys.executable, "-S", "-c", code], uid=uid)
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("sandboxed", MODES, ids=lambda s: "bwrap" if s else "plain")
+def test_a_child_started_ahead_reads_the_files_as_they_are_when_released(sub, sandboxed):
+    """`watch` starts the next save's child ahead (interpreter and numpy loaded, the files not
+    read): what it runs is the submission as it is at release — here broken after the start —
+    and its time limit counts from then; a child never released is ended, leaving no process
+    and no folder behind."""
+    held = sandbox.start_for(LESSON, sub, sandboxed, hold=True)
+    edit(sub / "phong.py", "    return np.maximum(c, 0.0) ** exponent",
+         "    return np.maximum(c, 0.0) ** (exponent + 1)")
+    v = checker.check(LESSON, sub, with_flip=False, started=held.release())
+    assert not get(v, "table").passed and "use the exponent argument" in \
+        " ".join(get(v, "table").messages)
+    spare = sandbox.start_for(LESSON, sub, sandboxed, hold=True)
+    pid, workdir = spare.proc.pid, spare.workdir
+    spare.cancel()
+    assert spare.proc.poll() is not None and not workdir.exists()
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)

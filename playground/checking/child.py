@@ -96,7 +96,7 @@ def student_error(exc: BaseException, submission: Path, what: str) -> str:
     return f"{where}: {what} raised {type(exc).__name__}: {exc}"
 
 
-def main(job_path: str) -> None:
+def main(job_path: str, hold: bool = False) -> None:
     job = json.loads(Path(job_path).read_text())
     submission = Path(job["submission"])
     # results go back as frames on one pipe (see playground.checking.frames), never as files
@@ -115,6 +115,9 @@ def main(job_path: str) -> None:
     spec = importlib.util.spec_from_file_location("lesson_calls", Path(job["lesson_dir"]) / "calls.py")
     lesson = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(lesson)
+    if hold:                # started ahead (watch): interpreter, numpy and the lesson's calls are
+        sys.stdin.readline()    # loaded; wait for the save, whose files are in the copy now
+        job = json.loads(Path(job_path).read_text())
 
     sys.path.insert(0, str(submission))
     _guard_imports(set(job.get("imports", ["numpy"])), {Path(f).stem for f in job["files"]},
@@ -226,4 +229,4 @@ def _short(a) -> str:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    main(sys.argv[1], hold="--hold" in sys.argv[2:])

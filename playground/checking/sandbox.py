@@ -66,11 +66,38 @@ class Handle:
     """A running child: :func:`wait` collects it."""
 
     def __init__(self, proc, workdir: Path, timeout: float, reader: "frames.Reader", log, uid,
-                 own_uid=None):
+                 own_uid=None, held=None):
         self.proc, self.workdir, self.timeout, self.reader, self.log = proc, workdir, timeout, \
             reader, log
         self.started, self.uid = time.perf_counter(), uid
         self.own_uid = own_uid          # a spare uid taken for this child alone: given back
+        self.held = held                # (lesson, submission): started ahead, waiting for release
+
+    def release(self) -> "Handle":
+        """A child started ahead (``start(..., hold=True)``: interpreter and numpy loaded, the
+        student's files not read): copy the submission as it is now and let it go; its time
+        limit counts from here."""
+        lesson, submission = self.held
+        copy = copy_submission(lesson, submission, self.workdir / "submission")
+        job = json.loads((self.workdir / "job.json").read_text())
+        job["files"] = [f for f in lesson.student_files if f.endswith(".py") and (copy / f).is_file()]
+        (self.workdir / "job.json").write_text(json.dumps(job))
+        self.held, self.started = None, time.perf_counter()
+        try:
+            self.proc.stdin.write(b"go\n")
+            self.proc.stdin.close()
+        except OSError:
+            pass                        # it ended while held: wait() says how
+        return self
+
+    def cancel(self) -> None:
+        """End a child that was never released (a watch that stops), leaving nothing."""
+        _kill(self.proc)
+        if self.own_uid is not None:
+            release_uid(self.own_uid)
+        self.reader.finish()
+        self.log.finish()
+        shutil.rmtree(self.workdir, ignore_errors=True)
 
     def wait(self) -> StudentRun:
         return wait(self)
@@ -89,16 +116,18 @@ class Remote:
             return StudentRun(fatal=f"the grader did not hand over your Python's results ({exc}).")
 
 
-def start_for(lesson, submission: Path, sandboxed: bool | None = None):
+def start_for(lesson, submission: Path, sandboxed: bool | None = None, hold: bool = False):
     """Start the child for a submission's Python files that exist, or return None. Light on
-    imports (no numpy), so ``playground check`` can start it before anything else."""
+    imports (no numpy), so ``playground check`` can start it before anything else. ``hold``:
+    start it ahead and keep it waiting (``watch``: the next save only releases it)."""
     submission = Path(submission)
-    py = [f for f in lesson.student_files if f.endswith(".py") and (submission / f).is_file()]
-    if not py:
+    py = [f for f in lesson.student_files if f.endswith(".py")]
+    if not (hold or any((submission / f).is_file() for f in py)) or not py:
         return None
+    py = py if hold else [f for f in py if (submission / f).is_file()]
     # unvalidated: validating imports the GL stack; the check validates the same files itself
     scenes = [lesson.scene(n, validate=False) for n in lesson.scenes]
-    return start(lesson, submission, scenes, py, sandboxed)
+    return start(lesson, submission, scenes, py, sandboxed, hold=hold)
 
 
 def child_env(**extra) -> dict:
@@ -183,7 +212,7 @@ def _owner(pid: str):
 
 
 def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = None,
-          uid=None) -> Handle:
+          uid=None, hold: bool = False) -> Handle:
     """Start the child. ``sandboxed``: True (bubblewrap; the caller checked
     :func:`bwrap.problem`), False (a plain process: a student's own machine without
     bubblewrap, or ``--no-sandbox``), None (bubblewrap where it works). ``uid``: as root, the
@@ -194,7 +223,9 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
     uid = own_uid if own_uid is not None else uid
     workdir = Path(tempfile.mkdtemp(prefix="playground-student-"))
     os.chmod(workdir, 0o755)
-    copy = copy_submission(lesson, submission, workdir / "submission")
+    copy = workdir / "submission"
+    if not hold:                    # held: Handle.release copies it, as it is then
+        copy_submission(lesson, submission, copy)
     job = {"lesson_dir": str(lesson.path), "submission": str(copy),
            "files": [f for f in py_files if (copy / f).is_file()],
            "scenes": [s.to_dict() for s in scenes], "memory_limit_mb": lesson.memory_limit_mb,
@@ -202,7 +233,8 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
            "call_time_limit": lesson.call_time_limit, "imports": list(lesson.imports)}
     (workdir / "job.json").write_text(json.dumps(job))
     os.chmod(workdir / "job.json", 0o644)
-    argv = [sys.executable, "-m", "playground.checking.child", str(workdir / "job.json")]
+    argv = [sys.executable, "-m", "playground.checking.child", str(workdir / "job.json")] + \
+        (["--hold"] if hold else [])
     results_r, results_w = os.pipe()
     log_r, log_w = os.pipe()
     if sandboxed:
@@ -218,7 +250,8 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
                         PYTHONDONTWRITEBYTECODE="1", HOME=str(workdir), MPLBACKEND="Agg",
                         PLAYGROUND_RESULTS_FD=str(results_w))
     try:
-        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log_w, stderr=log_w,
+        proc = subprocess.Popen(cmd, stdin=subprocess.PIPE if hold else subprocess.DEVNULL,
+                                stdout=log_w, stderr=log_w,
                                 cwd="/tmp" if sandboxed else workdir, env=env,
                                 pass_fds=(results_w,), start_new_session=True)
     except OSError:
@@ -232,7 +265,8 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
         os.close(log_w)
     reader = frames.Reader(os.fdopen(results_r, "rb", buffering=0))
     log = frames.Tail(os.fdopen(log_r, "rb", buffering=0), LOG_CHARS)
-    return Handle(proc, workdir, lesson.time_limit, reader, log, uid, own_uid)
+    return Handle(proc, workdir, lesson.time_limit, reader, log, uid, own_uid,
+                  held=(lesson, Path(submission)) if hold else None)
 
 
 def _scene_files(scenes) -> list[Path]:
