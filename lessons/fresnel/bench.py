@@ -18,7 +18,7 @@ from playground.bench import image_errors, markdown_table, plot_speed_error, tim
 from playground.checking import lessons, sandbox
 from playground.checking.submission import Context
 from playground.engine import render
-from playground.optics import brdf, environment, envmap, metals
+from playground.optics import brdf, environment, envmap, mapbuild, metals
 
 HERE = Path(__file__).resolve().parent
 SIZES = (8, 16, 32, 64, 128, 256, 1024)
@@ -81,19 +81,11 @@ def _context(lesson, folder, scene):
 
 def irradiance_at(normals, res: int = 512, group: int = 8) -> np.ndarray:
     """E(n)/π of the scenes' environment at each unit normal, float64: the analytic environment
-    (``soft_sun_environment``, no map, no float32) at a res² cube's texel centres, each weighted
-    by its exact solid angle, summed in group × group blocks at their weighted mean direction (as
-    ``mapbuild.irradiance``) — a midpoint quadrature; :func:`quadrature_error` measures it."""
+    (``soft_sun_environment``, no map, no float32) at a res² cube's texel centres, weighted by
+    their exact solid angles in group × group blocks (``mapbuild.irradiance_at``) — a midpoint
+    quadrature; :func:`quadrature_error` measures it."""
     dirs, _ = envmap.texel_dirs("cube", res)
-    w = envmap.texel_solid_angles("cube", res)[..., None]
-    k = res // group
-
-    def grouped(x):
-        return x.reshape(6, k, group, k, group, 3).sum(axis=(2, 4)).reshape(-1, 3)
-    lw, d = grouped(environment.soft_sun_environment(dirs) * w), grouped(dirs * w)
-    d /= np.linalg.norm(d, axis=-1, keepdims=True)
-    return np.concatenate([np.maximum(normals[i:i + 256] @ d.T, 0.0) @ lw
-                           for i in range(0, len(normals), 256)]) / np.pi
+    return mapbuild.irradiance_at(environment.soft_sun_environment(dirs), normals, group)
 
 
 def fresnel_truth(m, c) -> np.ndarray:

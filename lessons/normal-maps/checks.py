@@ -11,6 +11,7 @@ import numpy as np
 from playground.checking.answers import model as model_of
 from playground.checking.diagnosis import name_mistake, probe_message
 from playground.checking.submission import Check, messages, numeric_check
+from playground.engine.camera import normalize
 
 from .calls import (PROBE_STRENGTH, mesh_arrays, probe_height, probe_mesh, strength,
                     uses_student_bump, wallpaper)
@@ -18,7 +19,7 @@ from .passes import probe_map_normal
 from .truth import (MAP_NORMAL_MISTAKES, bump_mistakes, bump_truth, map_normal_truth,
                     tangent_defined, tangent_mistakes, tangent_truth)
 
-TANGENT_TOL_DEG, UNIT_TOL = 3.0, 1e-3
+TANGENT_TOL_DEG, UNIT_TOL, TANGENT_BOUND = 3.0, 1e-3, 0.06
 BUMP_TOL, BUMP_BOUND = 1e-4, 1e-3
 SHADER_TOL, SHADER_BOUND = 2e-3, 0.02
 PROBE_ROWS = 256
@@ -46,19 +47,14 @@ def _tangent_messages(ctx, key, arrays, what) -> list[str]:
     if not (np.abs(length - 1).max() > UNIT_TOL or across.max() > UNIT_TOL
             or angle[defined].max() > TANGENT_TOL_DEG or bad_w[defined].any()):
         return []
-    # the models' error: the same measures, as one number per vertex
-    def score(a):
-        a = np.asarray(a, float)
-        ang = np.degrees(np.arccos(np.clip(np.sum(_normalised(a[:, :3]) * got[:, :3] / np.maximum(
-            length, 1e-300)[:, None], 1), -1, 1)))
-        return np.where(defined, ang / TANGENT_TOL_DEG + 10 * (np.abs(a[:, 3] - w) > 1e-6), 0)
-    errs = {hint: float(score(pred).max()) for hint, pred in
-            tangent_mistakes(positions, normals, uvs, faces).items()}
-    own = float(score(truth).max())
-    best = min(errs, key=errs.get) if errs else None
-    if best and errs[best] <= 1.0 and errs[best] < 0.5 * own and \
-            sum(e <= 4 * errs[best] + 0.25 for e in errs.values()) == 1:
-        return [f"{what}: {best}"]
+    # a modelled mistake, judged on the defined vertices by the tangent's direction (a unit
+    # vector: 0.06 apart is about 3.4°) and w (a wrong sign is 2 apart: no fit)
+    unit = np.concatenate([normalize(t), w[:, None]], axis=1)[defined]
+    found = name_mistake(unit, {h: np.asarray(pred)[defined] for h, pred in
+                                tangent_mistakes(positions, normals, uvs, faces).items()},
+                         TANGENT_BOUND, float(np.abs(unit - truth[defined]).max()))
+    if found:
+        return [f"{what}: {found[0]}"]
     if np.abs(length - 1).max() > UNIT_TOL:
         i = int(np.argmax(np.abs(length - 1)))
         return [f"{what}: the tangent of vertex {i} has length {length[i]:.4g}; return unit "
@@ -76,10 +72,6 @@ def _tangent_messages(ctx, key, arrays, what) -> list[str]:
             f"{np.round(t[i], 3)}, {angle[i]:.1f}° from the expected {np.round(truth[i, :3], 3)} "
             f"(tolerance {TANGENT_TOL_DEG:g}°; {int((angle > TANGENT_TOL_DEG)[defined].sum())} "
             f"of {int(defined.sum())} vertices are off)."]
-
-
-def _normalised(a):
-    return a / np.maximum(np.linalg.norm(a, axis=-1, keepdims=True), 1e-300)
 
 
 def _bump_messages(ctx, key, height, s, what) -> list[str]:
@@ -120,9 +112,9 @@ def probe_inputs():
     m[3, 4:6] = [0.3, 0.2, -0.93], [0.1, -0.3, -0.95]
     texels = (m + 1) / 2
     k = PROBE_ROWS
-    n = _normalised(rng.normal(size=(k, 3)) + [0.2, 0.5, 0.3]) * rng.uniform(0.6, 1.4, (k, 1))
-    tangent = np.cross(_normalised(n), _normalised(rng.normal(size=(k, 3))))
-    tangent = _normalised(tangent) + rng.uniform(-0.4, 0.4, (k, 1)) * _normalised(n)
+    n = normalize(rng.normal(size=(k, 3)) + [0.2, 0.5, 0.3]) * rng.uniform(0.6, 1.4, (k, 1))
+    tangent = np.cross(normalize(n), normalize(rng.normal(size=(k, 3))))
+    tangent = normalize(tangent) + rng.uniform(-0.4, 0.4, (k, 1)) * normalize(n)
     w = np.where(np.arange(k) % 2 == 0, 1.0, -1.0)
     t = np.concatenate([tangent * rng.uniform(0.7, 1.3, (k, 1)), w[:, None]], axis=1)
     i = rng.integers(0, cols, k)

@@ -80,7 +80,7 @@ class Handle:
         lesson, submission = self.held
         copy = copy_submission(lesson, submission, self.workdir / "submission")
         job = json.loads((self.workdir / "job.json").read_text())
-        job["files"] = [f for f in lesson.student_files if f.endswith(".py") and (copy / f).is_file()]
+        job["files"] = [f for f in job["files"] if (copy / f).is_file()]
         (self.workdir / "job.json").write_text(json.dumps(job))
         self.held, self.started = None, time.perf_counter()
         try:
@@ -121,10 +121,11 @@ def start_for(lesson, submission: Path, sandboxed: bool | None = None, hold: boo
     imports (no numpy), so ``playground check`` can start it before anything else. ``hold``:
     start it ahead and keep it waiting (``watch``: the next save only releases it)."""
     submission = Path(submission)
-    py = [f for f in lesson.student_files if f.endswith(".py")]
-    if not (hold or any((submission / f).is_file() for f in py)) or not py:
+    # held: the files are read at release, so every Python file the lesson names is asked for
+    py = [f for f in lesson.student_files if f.endswith(".py")
+          and (hold or (submission / f).is_file())]
+    if not py:
         return None
-    py = py if hold else [f for f in py if (submission / f).is_file()]
     # unvalidated: validating imports the GL stack; the check validates the same files itself
     scenes = [lesson.scene(n, validate=False) for n in lesson.scenes]
     return start(lesson, submission, scenes, py, sandboxed, hold=hold)
@@ -227,7 +228,7 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
     if not hold:                    # held: Handle.release copies it, as it is then
         copy_submission(lesson, submission, copy)
     job = {"lesson_dir": str(lesson.path), "submission": str(copy),
-           "files": [f for f in py_files if (copy / f).is_file()],
+           "files": [f for f in py_files if hold or (copy / f).is_file()],
            "scenes": [s.to_dict() for s in scenes], "memory_limit_mb": lesson.memory_limit_mb,
            "cpu_limit_s": lesson.time_limit + 1, "nproc": NPROC if uid is not None else None,
            "call_time_limit": lesson.call_time_limit, "imports": list(lesson.imports)}

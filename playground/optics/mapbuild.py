@@ -106,13 +106,10 @@ def build(kind, env, res, samples=3, guard=True, eye_to_world=None) -> np.ndarra
     return value.mean(axis=-2).astype(np.float32)
 
 
-def irradiance(radiance, res: int, group: int = 2) -> np.ndarray:
-    """A cube map's irradiance over π at the texel centres of a res² cube, (6, res, res, 3)
-    float32: E(n)/π = Σ L_t max(n·ω_t, 0) Ω_t / π over the map's own texels (exact solid angles,
-    float64), so a white Lambertian surface under the map has radiance E/π, lit by the very
-    light the map reflects. The texels are summed in ``group`` × ``group`` blocks, each at its
-    solid-angle weighted mean direction: for group 2, 12× faster than texel by texel and within
-    0.2 % of it on the lessons' environment; a constant map stays constant within 0.05 %."""
+def irradiance_at(radiance, normals, group: int = 2) -> np.ndarray:
+    """E(n)/π of a cube map at unit ``normals`` (K, 3), float64 (K, C): Σ L_t max(n·ω_t, 0) Ω_t / π
+    over the map's own texels (exact solid angles), summed in ``group`` × ``group`` blocks, each
+    at its solid-angle weighted mean direction (see :func:`irradiance` for the error of that)."""
     radiance = np.asarray(radiance, dtype=np.float64)
     n = radiance.shape[1]
     if radiance.shape[0] != 6 or radiance.shape[2] != n or n % group:
@@ -127,8 +124,18 @@ def irradiance(radiance, res: int, group: int = 2) -> np.ndarray:
         return a.reshape(6, k, group, k, group, c).sum(axis=(2, 4)).reshape(-1, c)
     lw, d = grouped(radiance * w), grouped(dirs * w)
     d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    nrm = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    return np.concatenate([np.maximum(nrm[i:i + 512] @ d.T, 0.0) @ lw
+                           for i in range(0, len(nrm), 512)]) / np.pi
+
+
+def irradiance(radiance, res: int, group: int = 2) -> np.ndarray:
+    """A cube map's irradiance over π at the texel centres of a res² cube, (6, res, res, 3)
+    float32: E(n)/π = Σ L_t max(n·ω_t, 0) Ω_t / π over the map's own texels (exact solid angles,
+    float64), so a white Lambertian surface under the map has radiance E/π, lit by the very
+    light the map reflects. The texels are summed in ``group`` × ``group`` blocks, each at its
+    solid-angle weighted mean direction: for group 2, 12× faster than texel by texel and within
+    0.2 % of it on the lessons' environment; a constant map stays constant within 0.05 %."""
     normals, _ = envmap.texel_dirs("cube", int(res))
-    nrm = normals.reshape(-1, 3)
-    out = np.concatenate([np.maximum(nrm[i:i + 512] @ d.T, 0.0) @ lw
-                          for i in range(0, len(nrm), 512)]) / np.pi
-    return out.reshape(normals.shape[:-1] + (radiance.shape[-1],)).astype(np.float32)
+    out = irradiance_at(radiance, normals, group)
+    return out.reshape(normals.shape[:-1] + (np.shape(radiance)[-1],)).astype(np.float32)
