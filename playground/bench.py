@@ -66,7 +66,7 @@ def markdown_table(header, rows) -> list[str]:
 
 
 def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7,
-                     error: str = "mean relative error") -> None:
+                     error: str = "mean relative error", x: str = "ms per frame") -> None:
     """A lesson's speed against error as a scatter plot: ``points`` of (label, ms per frame,
     error — by default the mean relative error), the error on a log axis with errors below ``floor`` on it, and the
     Pareto front (no other point is both faster and more accurate) as a step line."""
@@ -87,7 +87,7 @@ def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7,
         ax.step(*zip(*front), where="post", color="0.5", lw=1, zorder=0, label="Pareto front")
         ax.legend(fontsize=7, loc="upper right")
     ax.set_yscale("log")
-    ax.set_xlabel("ms per frame")
+    ax.set_xlabel(x)
     ax.set_ylabel(f"{error} (floor {floor:g})")
     ax.set_title(title, fontsize=10)
     fig.tight_layout()

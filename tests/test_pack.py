@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from playground.checking import answers, lessons, recording
-from playground.optics import brdf, envmap, mapbuild
+from playground.optics import brdf, envmap, mapbuild, prefilter
 
 SOLUTION = lessons.get("phong-table").solution_dir
 ENV = {"PATH": "/usr/bin:/bin"}
@@ -65,7 +65,7 @@ def test_the_pack_holds_no_truth(pack):
         assert "def " not in stub and "lambda" not in stub and "np." not in stub
         assert (mine / "reference" / answers.FILE).is_file()
     # no function of the truth is defined anywhere in the pack
-    names = {n for mod in (brdf, envmap, mapbuild) for n, f in vars(mod).items()
+    names = {n for mod in (brdf, envmap, mapbuild, prefilter) for n, f in vars(mod).items()
              if callable(f) and getattr(f, "__module__", "") == mod.__name__ and n[0] != "_"}
     names |= {n for l in lessons.all_lessons() for n, f in vars(l.module("truth")).items()
               if callable(f) and getattr(f, "__module__", "") == l.module("truth").__name__}

@@ -40,8 +40,7 @@ def test_every_slide_of_a_built_lesson_is_there_and_the_others_are_missing(deck)
             assert s.status == "built" and s.images, s
         else:
             assert s.status.startswith("missing") and not s.images, s
-    assert {s.name for s in built if s.status.startswith("missing")} == \
-        {"prefiltered", "glossy_torus"} | absent
+    assert {s.name for s in built if s.status.startswith("missing")} == absent
 
 
 def test_no_figure_is_blank_or_non_finite(deck):

@@ -51,11 +51,7 @@ def pixel_pipeline(ctx, main: str, vertex=None, probe=False) -> Pipeline:
     student = ctx.glsl("fresnel.frag")
     if "shade" not in student.text:
         raise StudentError("fresnel.frag must define vec3 shade(vec3 n, vec3 v).")
-    vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
-    define = (Source("PROBE", "#define PROBE\n"),) if probe else ()
-    return Pipeline(tuple(vertex), define + (Source.file(HERE / "shaders" / "uniforms.glsl"),
-                                             student, Source.fixed("surface.glsl"),
-                                             Source.file(HERE / "shaders" / main)))
+    return rnd.lesson_pipeline(HERE / "shaders", student, main, vertex, probe)
 
 
 _ENV: dict = {}

@@ -30,10 +30,7 @@ def pixel_pipeline(ctx, main: str, vertex=None) -> Pipeline:
     student = ctx.glsl("phong.frag")
     if "shade" not in student.text:
         raise StudentError("phong.frag must define vec3 shade(vec3 n, vec3 l, vec3 v).")
-    vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
-    return Pipeline(tuple(vertex), (Source.file(HERE / "shaders" / "uniforms.glsl"), student,
-                                    Source.fixed("surface.glsl"),
-                                    Source.file(HERE / "shaders" / main)))
+    return rnd.lesson_pipeline(HERE / "shaders", student, main, vertex)
 
 
 VERTEX_PATH = Pipeline((Source.fixed("lighting.glsl"), Source.fixed("transform.vert")),

@@ -28,11 +28,7 @@ def student_glsl(ctx) -> Source:
 
 
 def _pipeline(ctx, main, vertex=None, probe=False) -> Pipeline:
-    vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
-    define = (Source("PROBE", "#define PROBE\n"),) if probe else ()
-    return Pipeline(tuple(vertex), define + (Source.file(HERE / "shaders" / "uniforms.glsl"),
-                                             student_glsl(ctx), Source.fixed("surface.glsl"),
-                                             Source.file(HERE / "shaders" / main)))
+    return rnd.lesson_pipeline(HERE / "shaders", student_glsl(ctx), main, vertex, probe)
 
 
 _ENV: dict = {}

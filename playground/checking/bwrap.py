@@ -31,7 +31,7 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1]          # .../playground
 # What the student's sandbox gets of this package: the engine (scene set-up, meshes, cameras),
 # the child itself, and the optics module that lessons' inputs are made with (environments) —
-# never brdf, envmap or mapbuild, the truth of the lessons' tables, lookups and maps.
+# never brdf, envmap, mapbuild or prefilter, the truth of the lessons' tables, lookups and maps.
 STUDENT_PACKAGE = ["__init__.py", "engine", "checking/__init__.py", "checking/child.py",
                    "checking/frames.py",
                    "optics/__init__.py", "optics/environment.py"]

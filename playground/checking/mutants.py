@@ -150,16 +150,26 @@ def rule(measured: float) -> float:
 def measure_energy(lesson, offsets=OFFSETS, seed: int = 7) -> dict:
     """Per scene: the largest |energy deviation| of the solution re-rendered at each offset, alone
     and with 1-LSB (8-bit) noise added (as tests/test_references.py does), against the committed
-    reference; with the tolerances :func:`rule` gives and those the lesson now uses."""
+    reference; with the tolerances :func:`rule` gives and those the lesson now uses. A lesson
+    marked ``sampled = true`` (its renders are sampled estimates) adds the renders of its
+    correct-but-different submissions, whose other samples are as right as the solution's."""
     from . import references
     from .compare import energy
     from .submission import render_submission
     refs = references.load(lesson)
     rng = np.random.default_rng(seed)
     worst = {n: {"highlight": 0.0, "object": 0.0} for n in lesson.scenes}
-    for off in offsets:
-        imgs = render_submission(lesson, lesson.solution_dir,
-                                 [shifted(lesson, n, off) for n in lesson.scenes])
+    runs = [(lesson.solution_dir, [shifted(lesson, n, off) for n in lesson.scenes])
+            for off in offsets]
+    if lesson.meta.get("sampled"):
+        # the renders are sampled estimates (a lesson's Monte Carlo filter): an equally correct
+        # submission that draws other samples differs by more than a shift does, so its renders
+        # count too (its correct-but-different submissions, unshifted)
+        folder = submissions_dir(lesson)
+        runs += [(folder / name, [lesson.scene(n) for n in lesson.scenes])
+                 for name in read_correct(folder)]
+    for where, scenes in runs:
+        imgs = render_submission(lesson, where, scenes)
         for name, img in imgs.items():
             if name not in refs:
                 continue
@@ -213,7 +223,8 @@ def energy_lines(lesson, measured: dict) -> list[str]:
     w = max(len(n) for n in measured)
     lines = [BEGIN.format(id=lesson.id),
              f"# (relative; {MULTIPLE:g}x the largest deviation of the solution re-rendered half a "
-             f"pixel away, at least {FLOOR:.1%};",
+             f"pixel away{' and of the correct submissions' if lesson.meta.get('sampled') else ''}"
+             f", at least {FLOOR:.1%};",
              "# the README, \"How checks decide\"; measured highlight and image deviation after "
              "each scene)",
              f"energy_highlight = {hl:g}", f"energy_object = {ob:g}"]

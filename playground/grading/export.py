@@ -57,7 +57,7 @@ IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
 # stub that replays the recorded answers (checking/answers.py); bench.py and figures.py need the
 # solutions and the truth, so they stay behind too.
 TRUTH = ["playground/optics/brdf.py", "playground/optics/envmap.py", "playground/optics/mapbuild.py",
-         "playground/optics/metals.py"]
+         "playground/optics/metals.py", "playground/optics/prefilter.py"]
 LESSON_LEFT_OUT = ("solution", "__pycache__", "*.pyc", "truth.py", "bench.py", "figures.py")
 
 

@@ -1,0 +1,253 @@
+"""Lesson glossy, the passes: the student's prefilter() run over every texel of a paraboloid or
+cube map (one pass a lobe, only the lobes a scene uses), the shading pass that looks the maps up
+(the student's shade()), and the GPU probes of the student's functions."""
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Annotated, Literal
+
+import msgspec
+import numpy as np
+
+from playground.checking.submission import render_view
+from playground.engine import cache, gpu
+from playground.engine import render as rnd
+from playground.engine import schema
+from playground.engine.passes import CubeTexture, Pass, Pipeline, Sampler, Source, Target, \
+    Texture, run
+
+from .truth import fresnel_table, source_map
+
+HERE = Path(__file__).resolve().parent
+SOURCE_RES = 128                  # the scenes' source paraboloid, a half
+FRESNEL_SIZE = 256
+SIGNATURES = {"phong_lobe": ("float", "float c, float n"),
+              "sample_lobe": ("vec3", "vec2 u, float n"),
+              "sample_lod": ("float", "float pdf, int count, float texel_omega"),
+              "prefilter": ("vec3", "vec3 r, float n"), "shade": ("vec3", "vec3 n, vec3 v")}
+KIND_ID = {"paraboloid": 0, "cube": 1}
+IMAGES = {"paraboloid": 2, "cube": 6}
+
+
+def student_glsl(ctx) -> Source:
+    """glossy.frag, once its five functions are there with the starter's signatures."""
+    return ctx.glsl_with("glossy.frag", SIGNATURES)
+
+
+def _pipeline(ctx, main, vertex=None, probe=False) -> Pipeline:
+    return rnd.lesson_pipeline(HERE / "shaders", student_glsl(ctx), main, vertex, probe)
+
+
+# ---- the source environment ---------------------------------------------------------------------
+_SOURCES: dict = {}
+
+
+def source_textures(environment="soft_sun", res=SOURCE_RES):
+    """The source paraboloid's two halves as mip-mapped textures, made once per process."""
+    key = (environment, res)
+    if key not in _SOURCES:
+        halves = source_map(environment, res)
+        _SOURCES[key] = tuple(Texture(h, mipmaps=True) for h in halves)
+    return _SOURCES[key]
+
+
+def set_source(name, halves) -> None:
+    """Make a source of one's own (2, res, res, 3), res a power of two, known as ``name`` to
+    :func:`prefiltered` (tests: a single bright texel, a constant map)."""
+    halves = np.asarray(halves, dtype=np.float32)
+    for tex in _SOURCES.pop((name, halves.shape[1]), ()):
+        tex.release()
+    _SOURCES[(name, halves.shape[1])] = tuple(Texture(h, mipmaps=True) for h in halves)
+    _SOURCE_DIGESTS[name] = hashlib.sha256(halves.tobytes()).hexdigest()
+
+
+def _source_bindings(environment, res) -> dict:
+    front, back = source_textures(environment, res)
+    tri = Sampler("trilinear")
+    return {"u_source_front": (front, tri), "u_source_back": (back, tri)}
+
+
+# ---- prefiltering: the student's prefilter() over every texel of a map --------------------------
+_SOURCE_DIGESTS: dict = {}       # sources made by set_source(): their bytes' digest
+
+
+def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environment="soft_sun",
+                source_res=SOURCE_RES) -> np.ndarray:
+    """The map P_n the student's prefilter() makes: (2, res, res, 3) paraboloid halves, top row
+    first, guard band included, or (6, res, res, 3) cube faces in the README's layout; float32.
+    Cached (memory and disk, :mod:`playground.engine.cache`) keyed by the GLSL that makes it
+    (the student's file and the lesson's), the renderer, source, lobe, resolution and sample
+    count: a scene re-render does not re-filter, an edit of the student's file does."""
+    pipe = _pipeline(ctx, "prefilter_main.frag", vertex=(rnd.FULLSCREEN_VERT,))
+    code = hashlib.sha256("\0".join(src.text for src in pipe.fragment).encode()).hexdigest()
+    key = {"method": "gpu-fis", "glsl": code, "renderer": gpu.info(),
+           "source": [environment, int(source_res), _SOURCE_DIGESTS.get(environment, "")],
+           "lobe": "phong", "exponent": float(exponent), "kind": kind, "res": int(res),
+           "samples": int(samples)}
+    # the source first, cached or not: a student pack's recording must see it asked for
+    textures = _source_bindings(environment, source_res)
+    return cache.cached("glossy-maps", key, lambda: _prefilter_pass(
+        pipe, textures, exponent, kind, res, samples, source_res))
+
+
+def _prefilter_pass(pipe, textures, exponent, kind, res, samples, source_res) -> np.ndarray:
+    images = IMAGES[kind]
+    target = Target(images * res, res, depth=False)
+    try:
+        run(Pass(pipe, target, rnd.fullscreen_quad(), depth_test=False, textures=textures,
+                 uniforms={"u_out_kind": KIND_ID[kind], "u_out_res": int(res),
+                           "u_exponent": float(exponent), "u_samples": int(samples),
+                           "u_source_res": float(source_res)}))
+        img = target.read()[..., :3]
+    finally:
+        target.release()
+    out = np.stack(np.split(img, images, axis=1))
+    return np.ascontiguousarray(out if kind == "paraboloid" else out[:, ::-1])
+
+
+def _map_bindings(name, arr, kind) -> tuple[dict, list]:
+    if kind == "cube":
+        tex = CubeTexture(arr)
+        return {f"u_{name}_cube": (tex, Sampler("linear"))}, [tex]
+    front, back = Texture(arr[0]), Texture(arr[1])
+    return ({f"u_{name}_front": (front, Sampler("linear")),
+             f"u_{name}_back": (back, Sampler("linear"))}, [front, back])
+
+
+_DUMMIES: dict = {}
+
+
+def _unused_bindings(textures) -> dict:
+    """1-texel stand-ins for the samplers a scene leaves unused: GL refuses to draw where two
+    samplers of different types (2D, cube) share a unit, as unset ones do (unit 0)."""
+    if not _DUMMIES:
+        _DUMMIES["2d"], _DUMMIES["cube"] = Texture(np.zeros((1, 1, 3))), CubeTexture(np.zeros((6, 1, 1, 3)))
+    out = {}
+    for name in ("reflection", "transmission", "diffuse"):
+        if f"u_{name}_cube" not in textures:
+            out[f"u_{name}_cube"] = (_DUMMIES["cube"], Sampler("nearest"))
+        for half in ("front", "back"):
+            if f"u_{name}_{half}" not in textures:
+                out[f"u_{name}_{half}"] = (_DUMMIES["2d"], Sampler("nearest"))
+    return out
+
+
+def lobes(scene) -> dict:
+    """The maps a scene samples, name -> exponent: glossy reflection always, transmission for
+    glass, the diffuse map (exponent 1) for an opaque object with an albedo."""
+    m = {**msgspec.structs.asdict(Material()), **scene.material}
+    used = {"reflection": m["reflect_exponent"]}
+    if m["transmissive"]:
+        used["transmission"] = m["transmit_exponent"]
+    elif any(m["albedo"]):
+        used["diffuse"] = 1.0
+    return used
+
+
+def build(scene, ctx):
+    """The passes of one scene: its maps prefiltered (the student's prefilter(), only the lobes
+    the scene uses), then the shading pass; (passes, target, resources to release)."""
+    s = rnd.setup(scene)
+    m = {**msgspec.structs.asdict(Material()), **scene.material}
+    p = {**msgspec.structs.asdict(Prefilter()), **scene.extra.get("prefilter", {})}
+    maps = {name: prefiltered(ctx, n, p["kind"], p["res"], p["samples"]) for name, n in
+            lobes(scene).items()}
+    fresnel = Texture(fresnel_table(float(m["eta"]), FRESNEL_SIZE)[None])
+    own: list = [fresnel]
+    try:
+        textures = {"u_fresnel": (fresnel, Sampler("linear"))}
+        for name, arr in maps.items():
+            bind, made = _map_bindings(name, arr, p["kind"])
+            textures.update(bind)
+            own += made
+        target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
+        own.append(target)
+    except BaseException:
+        for obj in own:
+            obj.release()
+        raise
+    uniforms = {**s.uniforms(), "u_eta": float(m["eta"]), "u_thin": int(m["thin"]),
+                "u_transmissive": int(m["transmissive"]), "u_albedo": tuple(m["albedo"]),
+                "u_fresnel_size": float(FRESNEL_SIZE), "u_cube_maps": int(p["kind"] == "cube"),
+                "u_output": OUTPUTS.index(scene.render.get("output", "shade")),
+                "u_samples": int(p["samples"]), "u_source_res": float(SOURCE_RES),
+                "u_reflect_exponent": float(m["reflect_exponent"])}
+    textures.update(_source_bindings("soft_sun", SOURCE_RES))
+    textures.update(_unused_bindings(textures))
+    passes = [Pass(_pipeline(ctx, "pixel_main.frag"), target, rnd.gpu_geometry(s.mesh),
+                   uniforms=uniforms, textures=textures)]
+    ctx.stats[scene.name] = {"maps": {k: f"{p['kind']} {p['res']}², n = {v:g}"
+                                      for k, v in lobes(scene).items()},
+                             "samples": int(p["samples"]), "passes": len(maps) + 1}
+    return passes, target, own
+
+
+def render(scene, ctx) -> np.ndarray:
+    return rnd.run_passes(build(scene, ctx))
+
+
+OUTPUTS = ("shade", "reflection", "below", "fresnel", "per-pixel")
+
+# the lesson's debug views (`--view NAME` on render, check and watch): made with the student's code
+VIEWS = {
+    "reflection": ("your glossy reflection alone: glossy_reflection(r), unweighted",
+                   render_view(render, output="reflection")),
+    "below": ("what lies under the reflection: the transmission or the diffuse term, unweighted",
+              render_view(render, output="below")),
+    "fresnel": ("Fresnel's F as grey: 0 black, 1 white", render_view(render, output="fresnel")),
+}
+
+
+# ---- the probes -----------------------------------------------------------------------------------
+def probe(ctx, which: int, a, b, uniforms=None) -> np.ndarray:
+    """One of the student's functions on rows of inputs (a pixel each): 0 phong_lobe(a.x, a.y),
+    1 sample_lobe(a.xy, a.z), 2 sample_lod(a.x, int(a.y), a.z), 3 shade(n = a, v = b) with the
+    probe's analytic maps and ``uniforms``; (K, 3) float64."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    pipe = _pipeline(ctx, "probe_main.frag", vertex=(rnd.FULLSCREEN_VERT,), probe=True)
+    target = Target(len(a), 1, depth=False)
+    pad = lambda x: np.concatenate([x, np.zeros((len(x), 4 - x.shape[1]))], 1)   # noqa: E731
+    texs = {"u_probe_a": Texture(pad(a)[None].astype(np.float32)),
+            "u_probe_b": Texture(pad(b)[None].astype(np.float32))}
+    own = list(texs.values())
+    try:
+        u = dict(uniforms or {})
+        if which == 3:
+            fres = Texture(fresnel_table(float(u["u_eta"]), FRESNEL_SIZE)[None])
+            own.append(fres)
+            texs["u_fresnel"] = fres
+            u["u_fresnel_size"] = float(FRESNEL_SIZE)
+        run(Pass(pipe, target, rnd.fullscreen_quad(), depth_test=False,
+                 textures={k: (t, Sampler("linear" if k == "u_fresnel" else "nearest"))
+                           for k, t in texs.items()},
+                 uniforms={"u_probe": which, **u}))
+        return target.read()[0, :, :3].astype(np.float64)
+    finally:
+        for t in (target, *own):
+            t.release()
+
+
+# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
+class Material(schema.Table, kw_only=True):
+    reflect_exponent: Annotated[float, schema.Meta(ge=0, description="the glossy reflection's Phong exponent")] = 50.0
+    transmit_exponent: Annotated[float, schema.Meta(ge=0, description="the glossy transmission's Phong exponent")] = 50.0
+    eta: Annotated[float, schema.Meta(gt=1, description="n_far / n_near of the dielectric")] = 1.5
+    transmissive: Annotated[bool, schema.Meta(description="glass: glossy transmission below the reflection")] = False
+    thin: Annotated[bool, schema.Meta(description="a thin plate: the transmission looks straight on, along -v")] = False
+    albedo: Annotated[tuple[float, float, float], schema.Meta(description="an opaque object's diffuse albedo under its glossy coat")] = (0.0, 0.0, 0.0)
+
+
+class Prefilter(schema.Table, kw_only=True):
+    kind: Literal["paraboloid", "cube"] = "paraboloid"
+    res: Annotated[int, schema.Meta(ge=4, le=512, description="texels per map image side")] = 64
+    samples: Annotated[int, schema.Meta(ge=1, le=4096, description="prefilter(): lobe samples per texel")] = 64
+
+
+class Render(schema.Render, kw_only=True):
+    output: Annotated[Literal["shade", "reflection", "below", "fresnel", "per-pixel"], schema.Meta(
+        description="the shading, a debug view (the lesson's VIEWS), or per-pixel: prefilter() "
+                    "called per pixel at render time instead of the maps (the bench)")] = "shade"
+
+
+SCENE_TABLES = {"material": Material, "prefilter": Prefilter, "render": Render}

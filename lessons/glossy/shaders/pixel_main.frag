@@ -1,0 +1,28 @@
+// The lesson's per-pixel entry point: the unit normal, turned to face the viewer where an
+// interpolated normal points away at a silhouette, and the direction to the viewer, to the
+// student's shade() (or a debug view of its parts).
+uniform vec3 u_eye;
+uniform vec3 u_forward;
+uniform int u_orthographic;
+uniform int u_output;     // 0 shade(); 1 glossy_reflection(r); 2 the term below; 3 F as grey;
+uniform float u_reflect_exponent;   // 4 shade()'s reflection filtered per pixel by prefilter()
+
+in vec3 v_position;
+in vec3 v_normal;
+out vec4 frag_color;
+
+void main() {
+    vec3 n = v_normal, p = v_position;
+    surface(n, p, u_eye, u_forward, u_orthographic);     // glsl_fixed/surface.glsl
+    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
+    n = normalize(n);
+    if (dot(n, v) < 0.0) n = gl_FrontFacing ? normalize(n - dot(n, v) * v) : -n;
+    vec3 r = reflect(-v, n);
+    vec3 t = u_thin == 1 ? -v : refract(-v, n, 1.0 / u_eta);
+    vec3 c = u_output == 0 ? shade(n, v)
+           : u_output == 1 ? glossy_reflection(r)
+           : u_output == 2 ? (u_transmissive == 1 ? glossy_transmission(t) : u_albedo * diffuse(n))
+           : u_output == 3 ? vec3(fresnel_table(dot(n, v)))
+           : prefilter(r, u_reflect_exponent);
+    frag_color = vec4(c, 1.0);
+}
