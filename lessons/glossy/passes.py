@@ -22,6 +22,8 @@ from .truth import fresnel_table, source_map
 HERE = Path(__file__).resolve().parent
 SOURCE_RES = 128                  # the scenes' source paraboloid, a half
 FRESNEL_SIZE = 256
+DIFFUSE_RES = 32                  # E/π varies as slowly as its cosine lobe: 32² a map image does
+#                                   (and every scene of a check shares it)
 SIGNATURES = {"phong_lobe": ("float", "float c, float n"),
               "sample_lobe": ("vec3", "vec2 u, float n"),
               "sample_lod": ("float", "float pdf, int count, float texel_omega"),
@@ -151,8 +153,8 @@ def build(scene, ctx):
     s = rnd.setup(scene)
     m = {**msgspec.structs.asdict(Material()), **scene.material}
     p = {**msgspec.structs.asdict(Prefilter()), **scene.extra.get("prefilter", {})}
-    maps = {name: prefiltered(ctx, n, p["kind"], p["res"], p["samples"]) for name, n in
-            lobes(scene).items()}
+    maps = {name: prefiltered(ctx, n, p["kind"], DIFFUSE_RES if name == "diffuse" else p["res"],
+                              p["samples"]) for name, n in lobes(scene).items()}
     fresnel = Texture(fresnel_table(float(m["eta"]), FRESNEL_SIZE)[None])
     own: list = [fresnel]
     try:
@@ -177,7 +179,7 @@ def build(scene, ctx):
     textures.update(_unused_bindings(textures))
     passes = [Pass(_pipeline(ctx, "pixel_main.frag"), target, rnd.gpu_geometry(s.mesh),
                    uniforms=uniforms, textures=textures)]
-    ctx.stats[scene.name] = {"maps": {k: f"{p['kind']} {p['res']}², n = {v:g}"
+    ctx.stats[scene.name] = {"maps": {k: f"{p['kind']} {len(maps[k][0])}², n = {v:g}"
                                       for k, v in lobes(scene).items()},
                              "samples": int(p["samples"]), "passes": len(maps) + 1}
     return passes, target, own

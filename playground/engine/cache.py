@@ -17,6 +17,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2] / "out" / "cache"
 _MEMORY: dict = {}
 KEPT = 64                          # arrays kept in memory (the oldest go first)
+ON_DISK = 256                      # files kept per namespace: a live loop's maps, one set a save,
+#                                    must not fill the disk (the least recently written go first)
 
 
 def folder() -> Path:
@@ -51,5 +53,12 @@ def _store(path: Path, value: np.ndarray) -> None:
         with os.fdopen(fd, "wb") as f:
             np.save(f, value, allow_pickle=False)
         os.replace(tmp, path)
+        _prune(path.parent)
     except OSError:
         pass                       # a read-only folder: the value is still returned
+
+
+def _prune(namespace: Path) -> None:
+    files = sorted(namespace.glob("*.npy"), key=lambda p: p.stat().st_mtime_ns)
+    for old in files[:-ON_DISK] if len(files) > ON_DISK else []:
+        old.unlink(missing_ok=True)

@@ -26,6 +26,7 @@ from pathlib import Path
 from ..checking import bwrap, frames, sandbox
 from ..checking import lessons as lessons_mod
 from ..checking.sandbox import MAX_FILE_BYTES
+from ..engine import cache
 from .ids import class_ids, display_name, safe_id, terminal
 
 
@@ -135,19 +136,25 @@ def _lesson_binds(lessons_root: Path) -> list[Path]:
 def warm_shader_cache(lessons: list, folder: Path) -> Path | None:
     """A Mesa shader cache with every pipeline of these lessons compiled: each lesson's
     solution (trusted code; the starter where there is none, e.g. in a student pack) checked
-    once, in a process of its own, with the cache in ``folder``. Every grade child starts from a
-    private copy of it — about a sixth less CPU per student (measured with students' own GLSL
+    once, in a process of its own, with the cache in ``folder``; the starter too, which fills the
+    truth cache (:mod:`playground.engine.cache`: the glossy lesson's brute-force maps and
+    mistake models, seconds each) that every grade child then reads. Every grade child starts
+    from a private copy of the shader cache — about a sixth less CPU per student (measured with students' own GLSL
     text, README "Speed"), with no channel from one student to the next. None if it failed."""
-    env = dict(os.environ, MESA_SHADER_CACHE_DIR=str(folder))
+    env = dict(os.environ, MESA_SHADER_CACHE_DIR=str(folder), PLAYGROUND_CACHE=str(cache.folder()))
     env.pop("MESA_SHADER_CACHE_DISABLE", None)
     for lesson in lessons:
-        source = lesson.solution_dir if lesson.solution_dir.is_dir() else lesson.path / "starter"
-        try:
-            subprocess.run([sys.executable, "-m", "playground", "check", lesson.id, str(source),
-                            "--no-images", "--json"], env=sandbox.child_env(**env), timeout=300,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        except (OSError, subprocess.TimeoutExpired):
-            return None
+        # the starter too: it fails every check, so the mistake models a failing student's
+        # hints compare with are made once here and kept in the truth cache (cache.folder())
+        sources = [p for p in (lesson.solution_dir, lesson.path / "starter") if p.is_dir()]
+        for source in sources:
+            try:
+                subprocess.run([sys.executable, "-m", "playground", "check", lesson.id,
+                                str(source), "--no-images", "--json"],
+                               env=sandbox.child_env(**env), timeout=300,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            except (OSError, subprocess.TimeoutExpired):
+                return None
     return folder if folder.is_dir() and any(folder.iterdir()) else None
 
 
@@ -159,9 +166,13 @@ def _start_grade_child(work: Path, job: dict, sandboxed: bool, uid, shader_seed=
            # llvmpipe's render threads only contend with the other jobs on small images
            "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "0"),
            **({"PLAYGROUND_SHADER_SEED": str(shader_seed)} if shader_seed else {})}
+    truth_cache = cache.folder()
+    if truth_cache.is_dir():          # read only: arrays of the truth, made by trusted runs
+        env["PLAYGROUND_CACHE"] = str(truth_cache)
     if sandboxed:
         cmd = bwrap.command("gl", argv, ro=[work / "job.json", work / "in",
                                             *([shader_seed] if shader_seed else []),
+                                            *([truth_cache] if truth_cache.is_dir() else []),
                                             *_lesson_binds(lessons_mod.root())],
                             rw=[work / "out"], env=env, uid=uid)
         return subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
