@@ -516,6 +516,12 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
                     with open(dest / (py[0] if py else lesson.student_files[0]), "a") as f:
                         f.write(list(HOSTILE.values())[i % len(HOSTILE)] if py else
                                 "\n#error hostile\n")
+        # the one-time warm-up grade() starts with (shader and truth caches), timed on its own
+        # so that the per-student rate can leave it out
+        from .grading.grade import warm_shader_cache
+        t = time.perf_counter()
+        warm_shader_cache(chosen, Path(tempfile.mkdtemp(dir=tmp)))
+        warm = time.perf_counter() - t
         t = time.perf_counter()
         verdicts = grade(root, Path(tmp) / "results", jobs=jobs)
         wall = time.perf_counter() - t
@@ -529,6 +535,11 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
           f"{jobs} in {wall:.1f} s: {rate:.2f} full submissions/s ({rate / jobs:.2f} per core), "
           f"{1000 * wall * jobs / len(verdicts):.0f} ms per lesson check per core; "
           f"target >= 1 per second per core: {'met' if rate / jobs >= 1 else 'NOT met'}")
+    net = students / max(wall - warm, 1e-9)
+    print(f"of which the one-time warm-up (each lesson's solution and starter checked once, for "
+          f"the shader and truth caches): {warm:.1f} s; without it {net:.2f} full submissions/s "
+          f"({net / jobs:.2f} per core), {1000 * (wall - warm) * jobs / len(verdicts):.0f} ms per "
+          "lesson check per core")
     return 0
 
 
