@@ -269,3 +269,30 @@ def test_an_unwritable_cache_folder_still_computes(tmp_path, monkeypatch):
     cache._MEMORY.clear()
     assert cache.cached("x", {"k": 1}, lambda: np.ones(3)).sum() == 3
     assert (tmp_path / "file").is_file()
+
+
+def test_a_compile_error_names_the_students_file_and_line(tmp_path):
+    """A typo in prefilter(): every check that compiles glossy.frag fails, naming the file and
+    the student's own line (not the lesson's assembled source), and nothing raises."""
+    from lesson_helpers import copy_solution, edit, run_check
+    folder = copy_solution(LESSON, tmp_path)
+    line = edit(folder / "glossy.frag", "return sum / float(u_samples);", "return sum / floot(u_samples);")
+    v = run_check(LESSON, folder)
+    msgs = "\n".join(m for c in v.checks for m in c.messages)
+    assert "glossy.frag" in msgs and f"{line}" in msgs and "Traceback" not in msgs
+
+
+def test_a_changed_signature_is_named(tmp_path):
+    from lesson_helpers import copy_solution, edit, messages, run_check
+    folder = copy_solution(LESSON, tmp_path)
+    edit(folder / "glossy.frag", "vec3 prefilter(vec3 r, float n)", "vec3 prefilter(vec3 r)")
+    msg = messages(run_check(LESSON, folder), "prefilter")
+    assert "must define `vec3 prefilter(vec3 r, float n)`" in msg and "yours is" in msg
+
+
+def test_a_missing_file_fails_every_check_with_one_reason(tmp_path):
+    folder = tmp_path / "empty"
+    folder.mkdir()
+    from lesson_helpers import run_check
+    v = run_check(LESSON, folder)
+    assert v.score == 0 and any("glossy.frag" in m for c in v.checks for m in c.messages)
