@@ -138,3 +138,30 @@ def test_mipmaps_are_box_averages_made_here():
         t.release()
     with pytest.raises(ValueError, match="powers of two"):
         Texture(np.zeros((6, 8, 3)), mipmaps=True)
+
+
+def test_kept_gpu_objects_live_as_long_as_their_pins_and_within_the_bound(monkeypatch):
+    """passes.kept: one upload per key and pinned arrays; an entry whose student array is gone
+    is released at the next call (its id may be reused), and the least recently used goes past
+    the bound — no GL object is left behind either way."""
+    import gc
+    import numpy as np
+    from playground.engine import passes
+    monkeypatch.setattr(passes, "KEPT_GPU", 2)
+    passes._KEPT.clear()
+    before = passes.live_objects().get("Texture", 0)
+    a = np.zeros((2, 2))
+    made = []
+    make = lambda: made.append(1) or passes.Texture(np.ones((2, 2)))   # noqa: E731
+    t1 = passes.kept("k", make, pins=(a,))
+    assert passes.kept("k", make, pins=(a,)) is t1 and made == [1]
+    del a
+    gc.collect()
+    passes.kept("other", make)                          # the dead entry is released here
+    assert passes.live_objects().get("Texture", 0) == before + 1
+    passes.kept("third", make)
+    passes.kept("fourth", make)                         # "other" goes: the bound is 2
+    assert passes.live_objects().get("Texture", 0) == before + 2 and len(made) == 4
+    for _, (_, value) in list(passes._KEPT.items()):
+        value.release()
+    passes._KEPT.clear()

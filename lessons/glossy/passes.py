@@ -15,7 +15,7 @@ from playground.engine import cache, gpu
 from playground.engine import render as rnd
 from playground.engine import schema
 from playground.engine.passes import CubeTexture, Pass, Pipeline, Sampler, Source, Target, \
-    Texture, run
+    Texture, kept, run
 
 from .truth import fresnel_table, source_map
 
@@ -108,13 +108,14 @@ def _prefilter_pass(pipe, textures, exponent, kind, res, samples, source_res) ->
     return np.ascontiguousarray(out if kind == "paraboloid" else out[:, ::-1])
 
 
-def _map_bindings(name, arr, kind) -> tuple[dict, list]:
+def _map_bindings(name, arr, kind) -> tuple:
+    """(the map's textures ..., their bindings)."""
     if kind == "cube":
         tex = CubeTexture(arr)
-        return {f"u_{name}_cube": (tex, Sampler("linear"))}, [tex]
+        return tex, {f"u_{name}_cube": (tex, Sampler("linear"))}
     front, back = Texture(arr[0]), Texture(arr[1])
-    return ({f"u_{name}_front": (front, Sampler("linear")),
-             f"u_{name}_back": (back, Sampler("linear"))}, [front, back])
+    return front, back, {f"u_{name}_front": (front, Sampler("linear")),
+                         f"u_{name}_back": (back, Sampler("linear"))}
 
 
 _DUMMIES: dict = {}
@@ -155,20 +156,16 @@ def build(scene, ctx):
     p = {**msgspec.structs.asdict(Prefilter()), **scene.extra.get("prefilter", {})}
     maps = {name: prefiltered(ctx, n, p["kind"], DIFFUSE_RES if name == "diffuse" else p["res"],
                               p["samples"]) for name, n in lobes(scene).items()}
-    fresnel = Texture(fresnel_table(float(m["eta"]), FRESNEL_SIZE)[None])
-    own: list = [fresnel]
-    try:
-        textures = {"u_fresnel": (fresnel, Sampler("linear"))}
-        for name, arr in maps.items():
-            bind, made = _map_bindings(name, arr, p["kind"])
-            textures.update(bind)
-            own += made
-        target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
-        own.append(target)
-    except BaseException:
-        for obj in own:
-            obj.release()
-        raise
+    # the table and the maps' textures are kept while their arrays are (a re-render draws)
+    fresnel = kept(("glossy-fresnel", float(m["eta"])),
+                   lambda: Texture(fresnel_table(float(m["eta"]), FRESNEL_SIZE)[None]))
+    textures = {"u_fresnel": (fresnel, Sampler("linear"))}
+    for name, arr in maps.items():
+        *_, bind = kept(("glossy-map", name, p["kind"]),
+                        lambda name=name, arr=arr: _map_bindings(name, arr, p["kind"]), pins=(arr,))
+        textures.update(bind)
+    target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
+    own = [target]
     uniforms = {**s.uniforms(), "u_eta": float(m["eta"]), "u_thin": int(m["thin"]),
                 "u_transmissive": int(m["transmissive"]), "u_albedo": tuple(m["albedo"]),
                 "u_fresnel_size": float(FRESNEL_SIZE), "u_cube_maps": int(p["kind"] == "cube"),

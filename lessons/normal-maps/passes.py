@@ -4,6 +4,7 @@ per-vertex path (the tables at the vertices' own normals: no map), the GPU probe
 map_normal(), and loading tangent-space maps from PNG (8- or 16-bit) and EXR files."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -12,7 +13,7 @@ import numpy as np
 from playground.checking.submission import StudentError, render_view
 from playground.engine import images, schema
 from playground.engine import render as rnd
-from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
+from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, kept, run
 
 from .calls import drawn_uv_scale, mesh_arrays, strength, uses_student_bump, uv_scale, wallpaper
 from .truth import bump_truth, object_map, pixel_tables
@@ -89,8 +90,8 @@ def colour_matrix(l, v, size) -> np.ndarray:
     return m
 
 
-def tables(scene, s):
-    """The scene's tables as textures (A, C, B) and its colour matrix."""
+def tables(scene, s) -> tuple:
+    """The scene's tables as textures (A, C, B) and its colour matrix: (A, C, B, matrix)."""
     size = int(scene.table.get("size", 256))
     if not s.camera.orthographic:
         raise ValueError(f"{scene.path or scene.name}: the pixel-texture tables hold one view "
@@ -99,8 +100,8 @@ def tables(scene, s):
     light, view = s.lights[0], s.camera.view_dir()
     a, c, b = pixel_tables(dict(scene.material), light.direction, light.color, view, size)
     # rows of A and C index n·l and run with t0: GL row r is the uploaded array's row H-1-r
-    texs = [Texture(a[::-1]), Texture(c[::-1]), Texture(b[None])]
-    return texs, colour_matrix(light.direction, view, size)
+    return (Texture(a[::-1]), Texture(c[::-1]), Texture(b[None]),
+            colour_matrix(light.direction, view, size))
 
 
 PIXEL = lambda student: Pipeline(  # noqa: E731
@@ -112,28 +113,57 @@ VERTEX = Pipeline((Source.fixed("pixel_texture.glsl"), Source.file(SHADERS / "ve
 SIGNATURES = {"map_normal": ("vec3", "vec3 n, vec4 t, vec2 uv")}
 
 
+def _map_key(scene) -> str:
+    """Everything the scene's map depends on but the student's arrays (pinned apart): its
+    [map] table, the mesh (object-space maps follow its shape) and a file's identity."""
+    spec = scene.extra.get("map", {})
+    stamp = None
+    if spec.get("source") == "file":
+        p = (scene.path.parent if scene.path else Path(".")) / spec["path"]
+        stamp = [str(p), *((p.stat().st_mtime_ns, p.stat().st_size) if p.is_file() else ())]
+    return json.dumps([spec, scene.mesh, stamp], sort_keys=True, default=str)
+
+
+def _map_pins(scene, ctx) -> tuple:
+    if not uses_student_bump(scene):
+        return ()
+    return (ctx.output(f"bump/{strength(scene):g}",
+                       f"height_to_normals(wallpaper, {strength(scene):g})"),)
+
+
+def _map_texture(scene, ctx, spec, mip):
+    encoded, object_space = scene_map(scene, ctx)
+    return (Texture(encoded, spec.get("precision", "float32"), mipmaps=mip), object_space,
+            encoded.shape)
+
+
 def build(scene, ctx):
     """The passes of one scene, ready to run: (passes, target, resources to release)."""
     s = rnd.setup(scene)
     path = scene.render.get("path", "pixel")
+    spec = scene.extra.get("map", {})
+    mip = bool(spec.get("mipmaps", False))
     if path == "pixel":                   # before any GL object exists: nothing to release
         student = ctx.glsl_with("normalmap.frag", SIGNATURES)
         positions, normals, uvs, faces = mesh_arrays(scene)
         tangent = student_tangents(ctx, scene, len(positions))
-        encoded, object_space = scene_map(scene, ctx)
+        # the map, made and uploaded once per what it depends on: a re-render draws
+        nmap, object_space, map_shape = kept(("nm-map", _map_key(scene)), lambda: _map_texture(
+            scene, ctx, spec, mip), pins=_map_pins(scene, ctx))
+    # the tables, as much a function of the scene's material, light and view
+    light, view = s.lights[0], s.camera.view_dir()
+    *texs, matrix = kept(("nm-tables", json.dumps([scene.material, list(light.direction),
+                                                  list(light.color), list(view),
+                                                  scene.table.get("size", 256)],
+                                                 sort_keys=True, default=float)),
+                         lambda: tables(scene, s))
     own = []
     try:
-        texs, matrix = tables(scene, s)
-        own += texs
         target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
         own.append(target)
         bound = {"u_pt_a": texs[0], "u_pt_c": texs[1], "u_pt_b": texs[2]}
         uniforms = {**s.uniforms(), "u_colour_matrix": matrix}
         if path == "pixel":
-            spec = scene.extra.get("map", {})
-            mip = bool(spec.get("mipmaps", False))
-            nmap = Texture(encoded, spec.get("precision", "float32"), mipmaps=mip)
-            own.append(nmap)
             uniforms.update(u_uv_scale=drawn_uv_scale(scene), u_object_space=int(object_space),
                             u_output=OUTPUTS.index(scene.render.get("output", "shade")))
             # a transient geometry (the student's tangents): run_passes releases it
@@ -149,7 +179,7 @@ def build(scene, ctx):
             obj.release()
         raise
     ctx.stats[scene.name] = {"path": path, "table_size": int(scene.table.get("size", 256)),
-                             **({"map": f"{encoded.shape[1]} × {encoded.shape[0]}"}
+                             **({"map": f"{map_shape[1]} × {map_shape[0]}"}
                                 if path == "pixel" else {})}
     return passes, target, own
 

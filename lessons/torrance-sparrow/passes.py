@@ -13,7 +13,7 @@ from playground.engine import schema
 from playground.engine.camera import normalize
 from playground.checking.submission import StudentError
 from playground.engine.passes import (ADD, DOUBLE, MULTIPLY, Pass, Pipeline, Sampler, Source,
-                                      Target, Texture, run)
+                                      Target, Texture, kept, run)
 
 from .calls import table_keys
 
@@ -112,21 +112,29 @@ def build(scene, ctx):
     """The passes of one scene, ready to run: (passes, target, resources to release)."""
     s = rnd.setup(scene)
     k1, k2, (m, eta, size) = table_keys(scene)
-    t1 = read_table(ctx, k1, f"t1_table({m:g}, {eta:g}, {size})", size)
-    t2 = read_table(ctx, k2, f"t2_table({m:g}, {size})", size)
     mat = dict(scene.material, light_color=s.lights[0].color)
     precision = scene.table.get("precision", "float32")
     path = scene.render.get("path", "pixel")
     ct = constant_cos_theta(s) if scene.table.get("collapse", True) else None
-    if ct is not None:                     # model only what the scene needs: T1 becomes 1D
-        t1 = collapse_t1(t1, ct)
-    # scale factors: the fixed paths restore them by blending; per pixel they are folded into
-    # k_s, so the student's own shade() (spec = k_s T1 T2) restores them
-    t1s, s1 = _scale(t1, scene.table.get("scale", False))
-    t2s, s2 = _scale(t2, scene.table.get("scale", False))
-    tex1, tex2 = table_texture(t1s, precision), table_texture(t2s, precision)
+    scale = bool(scene.table.get("scale", False))
+    w1, w2 = f"t1_table({m:g}, {eta:g}, {size})", f"t2_table({m:g}, {size})"
+    raw = (ctx.output(k1, w1), ctx.output(k2, w2))
+
+    def make():
+        t1, t2 = read_table(ctx, k1, w1, size), read_table(ctx, k2, w2, size)
+        if ct is not None:                 # model only what the scene needs: T1 becomes 1D
+            t1 = collapse_t1(t1, ct)
+        # scale factors: the fixed paths restore them by blending; per pixel they are folded
+        # into k_s, so the student's own shade() (spec = k_s T1 T2) restores them
+        t1s, s1 = _scale(t1, scale)
+        t2s, s2 = _scale(t2, scale)
+        return table_texture(t1s, precision), table_texture(t2s, precision), t1.shape, \
+            t2.shape, s1, s2
+    # the tables of the student's arrays, validated and uploaded once: a re-render draws
+    tex1, tex2, shape1, shape2, s1, s2 = kept(("ts-tables", size, precision, ct, scale), make,
+                                             pins=raw)
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
-    base = {**s.uniforms(), **_material_uniforms(mat, m, eta, t1.shape, t2.shape)}
+    base = {**s.uniforms(), **_material_uniforms(mat, m, eta, shape1, shape2)}
     try:
         if path == "pixel":
             scaled = {**base, "u_specular": tuple(np.asarray(base["u_specular"], dtype=float)
@@ -135,17 +143,16 @@ def build(scene, ctx):
                            rnd.gpu_geometry(s.mesh), uniforms=scaled,
                            textures={"u_t1": tex1, "u_t2": tex2})]
         else:
-            passes = _fixed_passes(scene, ctx, s, base, tex1, tex2, t1.shape, t2.shape, s1 * s2,
+            passes = _fixed_passes(scene, ctx, s, base, tex1, tex2, shape1, shape2, s1 * s2,
                                    target, mat, path)
     except BaseException:
-        for obj in (target, tex1, tex2):
-            obj.release()
+        target.release()
         raise
     ctx.stats[scene.name] = {"path": path, "passes": len(passes),
                              "cos_theta_constant": ct is not None,
-                             "t1_texels": list(t1.shape), "t2_texels": list(t2.shape),
+                             "t1_texels": list(shape1), "t2_texels": list(shape2),
                              "table_bytes": tex1.nbytes + tex2.nbytes}
-    return passes, target, (target, tex1, tex2)
+    return passes, target, (target,)
 
 
 def render(scene, ctx) -> np.ndarray:
