@@ -37,8 +37,12 @@ def student_glsl(ctx) -> Source:
     return ctx.glsl_with("glossy.frag", SIGNATURES)
 
 
-def _pipeline(ctx, main, vertex=None, probe=False) -> Pipeline:
-    return rnd.lesson_pipeline(HERE / "shaders", student_glsl(ctx), main, vertex, probe)
+def _pipeline(ctx, main, vertex=None, probe=False, defines=()) -> Pipeline:
+    pipe = rnd.lesson_pipeline(HERE / "shaders", student_glsl(ctx), main, vertex, probe)
+    if not defines:
+        return pipe
+    head = tuple(Source(d, f"#define {d}\n") for d in defines)
+    return Pipeline(pipe.vertex, head + pipe.fragment)
 
 
 # ---- the source environment ---------------------------------------------------------------------
@@ -168,14 +172,17 @@ def build(scene, ctx):
     own = [target]
     uniforms = {**s.uniforms(), "u_eta": float(m["eta"]), "u_thin": int(m["thin"]),
                 "u_transmissive": int(m["transmissive"]), "u_albedo": tuple(m["albedo"]),
-                "u_fresnel_size": float(FRESNEL_SIZE), "u_cube_maps": int(p["kind"] == "cube"),
+                "u_fresnel_size": float(FRESNEL_SIZE),
                 "u_output": OUTPUTS.index(scene.render.get("output", "shade")),
                 "u_samples": int(p["samples"]), "u_source_res": float(SOURCE_RES),
                 "u_reflect_exponent": float(m["reflect_exponent"])}
     textures.update(_source_bindings("soft_sun", SOURCE_RES))
     textures.update(_unused_bindings(textures))
-    passes = [Pass(_pipeline(ctx, "pixel_main.frag"), target, rnd.gpu_geometry(s.mesh),
-                   uniforms=uniforms, textures=textures)]
+    output = scene.render.get("output", "shade")
+    defines = (("CUBE_MAPS",) if p["kind"] == "cube" else ()) + \
+        (("PER_PIXEL",) if output == "per-pixel" else ())
+    passes = [Pass(_pipeline(ctx, "pixel_main.frag", defines=defines), target,
+                   rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures=textures)]
     ctx.stats[scene.name] = {"maps": {k: f"{p['kind']} {len(maps[k][0])}², n = {v:g}"
                                       for k, v in lobes(scene).items()},
                              "samples": int(p["samples"]), "passes": len(maps) + 1}

@@ -4,8 +4,8 @@
 uniform vec3 u_eye;
 uniform vec3 u_forward;
 uniform int u_orthographic;
-uniform int u_output;     // 0 shade(); 1 glossy_reflection(r); 2 the term below; 3 F as grey;
-uniform float u_reflect_exponent;   // 4 shade()'s reflection filtered per pixel by prefilter()
+uniform int u_output;     // 0 shade(); 1 glossy_reflection(r); 2 the term below; 3 F as grey
+uniform float u_reflect_exponent;   // PER_PIXEL: the reflection filtered here by prefilter()
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -19,10 +19,15 @@ void main() {
     if (dot(n, v) < 0.0) n = gl_FrontFacing ? normalize(n - dot(n, v) * v) : -n;
     vec3 r = reflect(-v, n);
     vec3 t = u_thin == 1 ? -v : refract(-v, n, 1.0 / u_eta);
-    vec3 c = u_output == 0 ? shade(n, v)
-           : u_output == 1 ? glossy_reflection(r)
-           : u_output == 2 ? (u_transmissive == 1 ? glossy_transmission(t) : u_albedo * diffuse(n))
-           : u_output == 3 ? vec3(fresnel_table(dot(n, v)))
-           : prefilter(r, u_reflect_exponent);
+#ifdef PER_PIXEL
+    vec3 c = prefilter(r, u_reflect_exponent);     // the bench's filtering at render time
+#else
+    // statements, not one ?: chain, which a compiler may evaluate whole (a select)
+    vec3 c;
+    if (u_output == 0) c = shade(n, v);
+    else if (u_output == 1) c = glossy_reflection(r);
+    else if (u_output == 2) c = u_transmissive == 1 ? glossy_transmission(t) : u_albedo * diffuse(n);
+    else c = vec3(fresnel_table(dot(n, v)));
+#endif
     frag_color = vec4(c, 1.0);
 }

@@ -23,7 +23,9 @@ vec2 hammersley(int i, int count) {
 vec3 paraboloid_lookup(sampler2D front, sampler2D back, vec3 d, float lod) {
     d = normalize(d);
     vec2 st = 0.5 * d.xy / (1.0 + abs(d.z)) + 0.5;
-    return d.z >= 0.0 ? textureLod(front, st, lod).rgb : textureLod(back, st, lod).rgb;
+    // a branch, not ?: — a select would sample both halves for every pixel
+    if (d.z >= 0.0) return textureLod(front, st, lod).rgb;
+    return textureLod(back, st, lod).rgb;
 }
 
 // The source environment prefilter() samples: a dual-paraboloid map, u_source_res² a half,
@@ -73,22 +75,25 @@ vec3 diffuse(vec3 n) {
 }
 #else
 // The scene's prefiltered maps, made by your prefilter() for the scene's exponents: paraboloid
-// halves, or cube maps where u_cube_maps = 1. Looked up along a direction (any length).
+// halves, or cube maps where the lesson compiles with CUBE_MAPS (one kind a pipeline, so no
+// pixel samples both). Looked up along a direction (any length).
+#ifdef CUBE_MAPS
+uniform samplerCube u_reflection_cube, u_transmission_cube, u_diffuse_cube;
+vec3 glossy_reflection(vec3 d) { return textureLod(u_reflection_cube, d, 0.0).rgb; }
+vec3 glossy_transmission(vec3 d) { return textureLod(u_transmission_cube, d, 0.0).rgb; }
+vec3 diffuse(vec3 n) { return textureLod(u_diffuse_cube, n, 0.0).rgb; }
+#else
 uniform sampler2D u_reflection_front, u_reflection_back;
 uniform sampler2D u_transmission_front, u_transmission_back;
 uniform sampler2D u_diffuse_front, u_diffuse_back;
-uniform samplerCube u_reflection_cube, u_transmission_cube, u_diffuse_cube;
-uniform int u_cube_maps;
 vec3 glossy_reflection(vec3 d) {
-    return u_cube_maps == 1 ? textureLod(u_reflection_cube, d, 0.0).rgb
-                            : paraboloid_lookup(u_reflection_front, u_reflection_back, d, 0.0);
+    return paraboloid_lookup(u_reflection_front, u_reflection_back, d, 0.0);
 }
 vec3 glossy_transmission(vec3 d) {
-    return u_cube_maps == 1 ? textureLod(u_transmission_cube, d, 0.0).rgb
-                            : paraboloid_lookup(u_transmission_front, u_transmission_back, d, 0.0);
+    return paraboloid_lookup(u_transmission_front, u_transmission_back, d, 0.0);
 }
 vec3 diffuse(vec3 n) {            // the map of exponent 1: E(n)/π, a white Lambertian surface
-    return u_cube_maps == 1 ? textureLod(u_diffuse_cube, n, 0.0).rgb
-                            : paraboloid_lookup(u_diffuse_front, u_diffuse_back, n, 0.0);
+    return paraboloid_lookup(u_diffuse_front, u_diffuse_back, n, 0.0);
 }
+#endif
 #endif
