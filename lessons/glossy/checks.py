@@ -15,9 +15,10 @@ from playground.checking.diagnosis import probe_message
 from playground.checking.submission import Check, messages, numeric_check
 from playground.engine.camera import normalize
 
-from .passes import prefiltered, probe
-from .truth import (SHADER_MISTAKES, lobe_mistakes, lobe_truth, lod_mistakes, lod_truth,
-                    prefilter_mistakes, prefiltered_truth, sample_mistakes, sample_truth)
+from .passes import FRESNEL_SIZE, prefiltered, probe
+from .truth import (SHADER_MISTAKES, fresnel_table, lobe_mistakes, lobe_truth, lod_mistakes,
+                    lod_truth, prefilter_mistakes, prefiltered_truth, sample_mistakes,
+                    sample_truth)
 
 TOL = {"lobe": 5e-4, "sample": 3e-4, "lod": 2e-3, "shade": 2e-3}
 EXPONENTS = np.array([0.0, 0.5, 1.0, 3.0, 7.0, 13.0, 33.0, 60.0, 150.0, 420.0, 1000.0])
@@ -43,8 +44,8 @@ def lobe_inputs():
     c = rng.uniform(-1.0, 1.0, PROBE_SIZE)
     c[:22] = 1.0
     c[22:44] = rng.uniform(0.001, 0.02, 22) * np.where(np.arange(22) % 2, 1, -1)
-    big = n > 100                               # cosines where a steep lobe is not tiny
-    c[big & (np.arange(PROBE_SIZE) >= 44)] = rng.uniform(0.99, 1.0, (big & (np.arange(PROBE_SIZE) >= 44)).sum())
+    steep = (n > 100) & (np.arange(PROBE_SIZE) >= 44)    # cosines where a steep lobe is not tiny
+    c[steep] = rng.uniform(0.99, 1.0, steep.sum())
     return c, n
 
 
@@ -189,8 +190,9 @@ def _map_messages(ctx):
         err = map_errors(got, ref, kind)
         if err["rms"] <= MAP_TOL["rms"] and err["seam"] <= MAP_TOL["seam"]:
             continue
-        msgs.append(f"glossy.frag: {what}: " + _map_hint(got, ref, err, kind,
-                                                         lambda: model_of(prefilter_mistakes, MAP_ENV, MAP_SOURCE_RES, n, kind, res)))
+        models = (lambda n=n, kind=kind, res=res: model_of(
+            prefilter_mistakes, MAP_ENV, MAP_SOURCE_RES, n, kind, res))
+        msgs.append(f"glossy.frag: {what}: " + _map_hint(got, ref, err, kind, models))
     return msgs
 
 
@@ -262,8 +264,6 @@ def probe_maps(d):
 def shade_given(n, v, setting, mistake=None):
     """What shade(n, v) returns in the probe's maps with ``setting``, or with ``mistake``
     (SHADER_MISTAKES); F from the same table the GPU reads (linear between its entries)."""
-    from .passes import FRESNEL_SIZE
-    from .truth import fresnel_table
     eta, transmissive, thin, albedo = setting
     c = np.clip(np.sum(n * v, -1), 0, 1)
     table = fresnel_table(eta, FRESNEL_SIZE).astype(float)
@@ -288,6 +288,11 @@ def shade_given(n, v, setting, mistake=None):
             "no_fresnel": g + below}.get(mistake, F * g + (1 - F) * below)
 
 
+# the mistakes that only glass, or only an opaque object, can show
+GLASS_ONLY = ("transmit_along_r", "eta_not_inverted", "thin_ignored")
+OPAQUE_ONLY = ("albedo_ignored", "diffuse_along_r")
+
+
 def _shade_messages(ctx):
     n, v = shade_inputs()
     msgs = []
@@ -295,15 +300,15 @@ def _shade_messages(ctx):
         eta, transmissive, thin, albedo = setting
         got = probe(ctx, 3, n, v, {"u_eta": eta, "u_transmissive": transmissive, "u_thin": thin,
                                    "u_albedo": albedo})
-        relevant = [m for m in SHADER_MISTAKES
-                    if (m in ("transmit_along_r", "eta_not_inverted", "thin_ignored") and transmissive)
-                    or (m in ("albedo_ignored", "diffuse_along_r") and not transmissive)
-                    or m not in ("transmit_along_r", "eta_not_inverted", "thin_ignored",
-                                 "albedo_ignored", "diffuse_along_r")]
-        relevant = [m for m in relevant if not (m == "eta_not_inverted" and thin)]
-        msgs += [m + f" (η = {eta:g}, {'thin plate' if thin else 'glass' if transmissive else 'opaque, albedo ' + str(albedo)})"
-                 for m in _judge("shade", got, shade_given(n, v, setting),
-                                 lambda s=setting, rel=relevant: {SHADER_MISTAKES[m]: shade_given(n, v, s, m) for m in rel},
+        skip = OPAQUE_ONLY if transmissive else GLASS_ONLY
+        relevant = [m for m in SHADER_MISTAKES if m not in skip and
+                    not (m == "eta_not_inverted" and thin)]      # a thin plate does not refract
+        kind = "thin plate" if thin else "glass" if transmissive else f"opaque, albedo {albedo}"
+
+        def mistakes(setting=setting, relevant=relevant):
+            return {SHADER_MISTAKES[m]: shade_given(n, v, setting, m) for m in relevant}
+        msgs += [f"{m} (η = {eta:g}, {kind})"
+                 for m in _judge("shade", got, shade_given(n, v, setting), mistakes,
                                  lambda i: f"n = {np.round(n[i], 3)}, v = {np.round(v[i], 3)}")]
     return msgs
 
