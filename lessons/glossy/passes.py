@@ -47,6 +47,7 @@ def _pipeline(ctx, main, vertex=None, probe=False, defines=()) -> Pipeline:
 
 # ---- the source environment ---------------------------------------------------------------------
 _SOURCES: dict = {}
+_SOURCE_DIGESTS: dict = {}        # (name, res) -> the source texels' digest (the maps' cache key)
 
 
 def source_textures(environment="soft_sun", res=SOURCE_RES):
@@ -55,6 +56,7 @@ def source_textures(environment="soft_sun", res=SOURCE_RES):
     if key not in _SOURCES:
         halves = source_map(environment, res)
         _SOURCES[key] = tuple(Texture(h, mipmaps=True) for h in halves)
+        _SOURCE_DIGESTS[key] = hashlib.sha256(np.asarray(halves).tobytes()).hexdigest()
     return _SOURCES[key]
 
 
@@ -65,7 +67,7 @@ def set_source(name, halves) -> None:
     for tex in _SOURCES.pop((name, halves.shape[1]), ()):
         tex.release()
     _SOURCES[(name, halves.shape[1])] = tuple(Texture(h, mipmaps=True) for h in halves)
-    _SOURCE_DIGESTS[name] = hashlib.sha256(halves.tobytes()).hexdigest()
+    _SOURCE_DIGESTS[(name, halves.shape[1])] = hashlib.sha256(halves.tobytes()).hexdigest()
 
 
 def _source_bindings(environment, res) -> dict:
@@ -75,9 +77,6 @@ def _source_bindings(environment, res) -> dict:
 
 
 # ---- prefiltering: the student's prefilter() over every texel of a map --------------------------
-_SOURCE_DIGESTS: dict = {}       # sources made by set_source(): their bytes' digest
-
-
 def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environment="soft_sun",
                 source_res=SOURCE_RES) -> np.ndarray:
     """The map P_n the student's prefilter() makes: (2, res, res, 3) paraboloid halves, top row
@@ -87,12 +86,13 @@ def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environmen
     count: a scene re-render does not re-filter, an edit of the student's file does."""
     pipe = _pipeline(ctx, "prefilter_main.frag", vertex=(rnd.FULLSCREEN_VERT,))
     code = hashlib.sha256("\0".join(src.text for src in pipe.fragment).encode()).hexdigest()
+    # the source first, cached or not: a student pack's recording must see it asked for, and
+    # the key names it by its texels' digest
+    textures = _source_bindings(environment, source_res)
     key = {"method": "gpu-fis", "glsl": code, "renderer": gpu.info(),
-           "source": [environment, int(source_res), _SOURCE_DIGESTS.get(environment, "")],
+           "source": [environment, int(source_res), _SOURCE_DIGESTS[(environment, source_res)]],
            "lobe": "phong", "exponent": float(exponent), "kind": kind, "res": int(res),
            "samples": int(samples)}
-    # the source first, cached or not: a student pack's recording must see it asked for
-    textures = _source_bindings(environment, source_res)
     return cache.cached("glossy-maps", key, lambda: _prefilter_pass(
         pipe, textures, exponent, kind, res, samples, source_res))
 

@@ -5,6 +5,8 @@ wrong result looks like. No GL.
 """
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from playground.checking.answers import recorded
@@ -133,8 +135,16 @@ def prefiltered_truth(environment_name, source_res, exponent, kind, res):
                                          kind, res))
 
 
+_DIGESTS: dict = {}
+
+
 def _key(environment_name, source_res, exponent, kind, res, **more) -> dict:
-    return {"source": [environment_name, int(source_res), "box 2x2"], "lobe": "phong",
+    """The cache key of a brute-force map: the source by its texels' digest (a change of the
+    environment or of the map builder is a new key), the lobe, the map and the method."""
+    name = (environment_name, int(source_res))
+    if name not in _DIGESTS:
+        _DIGESTS[name] = hashlib.sha256(source_map(*name).tobytes()).hexdigest()
+    return {"source": [environment_name, int(source_res), _DIGESTS[name]], "lobe": "phong",
             "exponent": float(exponent), "kind": kind, "res": int(res), "method": "brute-force",
             "version": 1, **more}
 
