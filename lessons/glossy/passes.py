@@ -38,11 +38,7 @@ def student_glsl(ctx) -> Source:
 
 
 def _pipeline(ctx, main, vertex=None, probe=False, defines=()) -> Pipeline:
-    pipe = rnd.lesson_pipeline(HERE / "shaders", student_glsl(ctx), main, vertex, probe)
-    if not defines:
-        return pipe
-    head = tuple(Source(d, f"#define {d}\n") for d in defines)
-    return Pipeline(pipe.vertex, head + pipe.fragment)
+    return rnd.lesson_pipeline(HERE / "shaders", student_glsl(ctx), main, vertex, probe, defines)
 
 
 # ---- the source environment ---------------------------------------------------------------------

@@ -67,10 +67,7 @@ def _pixel_pipeline(ctx, main, vertex=None) -> Pipeline:
     student = ctx.glsl("ts.frag")
     if "shade" not in student.text:
         raise StudentError("ts.frag must define vec3 shade(vec3 n, vec3 l, vec3 v).")
-    vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
-    return Pipeline(tuple(vertex), (Source.file(HERE / "shaders" / "uniforms.glsl"), student,
-                                    Source.fixed("surface.glsl"),
-                                    Source.file(HERE / "shaders" / main)))
+    return rnd.lesson_pipeline(HERE / "shaders", student, main, vertex)
 
 
 def constant_cos_theta(s) -> float | None:

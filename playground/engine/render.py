@@ -103,16 +103,17 @@ def run_passes(built) -> np.ndarray:
 
 
 def lesson_pipeline(shaders: Path, student: Source, main: str, vertex=None,
-                    probe: bool = False) -> Pipeline:
+                    probe: bool = False, defines: tuple = ()) -> Pipeline:
     """The pipeline a lesson's pixel path and probes share: its ``shaders/uniforms.glsl`` (what
     it declares for the student), the student's GLSL, ``surface.glsl`` and its entry point
-    ``main``; ``probe`` defines PROBE (the checker's analytic stand-ins). ``vertex`` defaults to
-    the fixed transform stage."""
+    ``main``; ``probe`` defines PROBE (the checker's analytic stand-ins), ``defines`` any other
+    names first (a lesson's variants). ``vertex`` defaults to the fixed transform stage."""
     vertex = vertex or (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
-    define = (Source("PROBE", "#define PROBE\n"),) if probe else ()
-    return Pipeline(tuple(vertex), define + (Source.file(Path(shaders) / "uniforms.glsl"), student,
-                                             Source.fixed("surface.glsl"),
-                                             Source.file(Path(shaders) / main)))
+    names = tuple(defines) + (("PROBE",) if probe else ())
+    head = tuple(Source(d, f"#define {d}\n") for d in names)
+    return Pipeline(tuple(vertex), head + (Source.file(Path(shaders) / "uniforms.glsl"), student,
+                                           Source.fixed("surface.glsl"),
+                                           Source.file(Path(shaders) / main)))
 
 
 def fullscreen_quad() -> Geometry:
