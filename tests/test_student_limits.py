@@ -106,3 +106,36 @@ def test_a_child_started_ahead_reads_the_files_as_they_are_when_released(sub, sa
     assert spare.proc.poll() is not None and not workdir.exists()
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
+
+
+def test_a_check_at_home_falls_back_to_a_plain_process_where_bwrap_cannot_run(sub, tmp_path,
+                                                                               monkeypatch):
+    """No probe sandbox delays every check: the real one is tried, and where bubblewrap cannot
+    make namespaces (here a stand-in that fails as bwrap does) the student's Python runs as a
+    plain process, with the same verdict."""
+    fake = tmp_path / "bin" / "bwrap"
+    fake.parent.mkdir()
+    fake.write_text("#!/bin/sh\necho 'bwrap: No permissions to create new namespace' >&2\n"
+                    "exit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{fake.parent}{os.pathsep}{os.environ['PATH']}")
+    bwrap.problem.cache_clear()
+    try:
+        v = checker.check(LESSON, sub, with_flip=False, started=sandbox.start_for(LESSON, sub))
+        assert v.passed, [c.messages for c in v.checks if not c.passed]
+        assert "No permissions" in bwrap.problem()        # asked only once it had failed
+    finally:
+        bwrap.problem.cache_clear()
+
+
+def test_a_check_at_home_starts_the_sandbox_without_a_probe_first(sub, monkeypatch):
+    """Where bubblewrap is installed the student's Python starts in it at once (the probe cost
+    60 ms of every check); the probe runs only to explain a sandbox that did not start."""
+    if shutil.which("bwrap") is None or bwrap.problem() is not None:
+        pytest.skip("needs a working bubblewrap")
+    asked = []
+    monkeypatch.setattr(bwrap, "problem", lambda: asked.append(1))
+    handle = sandbox.start_for(LESSON, sub)
+    assert os.path.basename(handle.proc.args[0]) == "bwrap"
+    assert checker.check(LESSON, sub, with_flip=False, started=handle).passed
+    assert not asked

@@ -72,6 +72,7 @@ class Handle:
         self.started, self.uid = time.perf_counter(), uid
         self.own_uid = own_uid          # a spare uid taken for this child alone: given back
         self.held = held                # (lesson, submission): started ahead, waiting for release
+        self.retry = None               # start()'s arguments where bubblewrap was only tried
 
     def release(self) -> "Handle":
         """A child started ahead (``start(..., hold=True)``: interpreter and numpy loaded, the
@@ -218,8 +219,11 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
     :func:`bwrap.problem`), False (a plain process: a student's own machine without
     bubblewrap, or ``--no-sandbox``), None (bubblewrap where it works). ``uid``: as root, the
     uid to run as (default: a spare one for this child's lifetime)."""
+    # None: bubblewrap where it works, found out by trying the real sandbox (wait() falls back
+    # to a plain process if it could not start), not by a probe sandbox before every check
+    fallback = sandboxed is None and not hold and shutil.which("bwrap") is not None
     if sandboxed is None:
-        sandboxed = bwrap.problem() is None
+        sandboxed = fallback or bwrap.problem() is None
     own_uid = take_uid() if sandboxed and uid is None else None
     uid = own_uid if own_uid is not None else uid
     workdir = Path(tempfile.mkdtemp(prefix="playground-student-"))
@@ -266,8 +270,10 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
         os.close(log_w)
     reader = frames.Reader(os.fdopen(results_r, "rb", buffering=0))
     log = frames.Tail(os.fdopen(log_r, "rb", buffering=0), LOG_CHARS)
-    return Handle(proc, workdir, lesson.time_limit, reader, log, uid, own_uid,
-                  held=(lesson, Path(submission)) if hold else None)
+    h = Handle(proc, workdir, lesson.time_limit, reader, log, uid, own_uid,
+               held=(lesson, Path(submission)) if hold else None)
+    h.retry = (lesson, submission, scenes, py_files) if fallback else None
+    return h
 
 
 def _scene_files(scenes) -> list[Path]:
@@ -324,6 +330,10 @@ def wait(h: Handle) -> StudentRun:
     records = h.reader.finish()
     run.log = h.log.finish()
     shutil.rmtree(h.workdir, ignore_errors=True)
+    if h.retry and not records and h.proc.returncode and bwrap.problem():
+        # bubblewrap could not make the sandbox here (it ran nothing): a plain process, as the
+        # probe would have chosen (a student's own machine; the grader never gets here)
+        return wait(start(*h.retry, sandboxed=False))
     pending = None
     for rec, arr in records:
         event = rec["event"]
