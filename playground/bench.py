@@ -174,6 +174,35 @@ def _solution_context(lesson, scenes):
     return Context(lesson, lesson.solution_dir, run_, [])
 
 
+def solution_scenes(size: int, lesson_ids, what: str):
+    """(lesson, its solution's Context, scene at ``size``²) for every scene of the lessons named
+    (all where None), the solution's Python run once per lesson."""
+    for lesson in lessons.all_lessons():
+        if lesson_ids and lesson.id not in lesson_ids:
+            continue
+        lesson.require_solution(what)
+        scenes = [_resized(lesson.scene(n), size) for n in lesson.scenes]
+        lctx = _solution_context(lesson, scenes)
+        for sc in scenes:
+            yield lesson, lctx, sc
+
+
+def interleaved(ctx, runs: dict, repeats: int, rounds: int) -> dict:
+    """name -> the median ms of each of ``rounds`` rounds of ``repeats`` frames, the pass lists
+    of ``runs`` (name -> (passes, target)) drawn frame by frame in turn after a warm-up."""
+    for passes, target in runs.values():
+        _frame(ctx, passes, target, 2)                            # warm-up: compile, upload
+    out = {name: [] for name in runs}
+    for _ in range(rounds):
+        frames = {name: [] for name in runs}
+        for _ in range(repeats):
+            for name, (passes, target) in runs.items():
+                frames[name].append(_frame(ctx, passes, target, 1))
+        for name in runs:
+            out[name].append(statistics.median(frames[name]))
+    return out
+
+
 def _ours_and_floor(ctx, lesson, lctx, sc, repeats: int, rounds: int = 1):
     """(ours, floor): per round the median ms of ``repeats`` frames of the scene's passes and
     of the floor (same mesh, camera, target format, readback and pass count, constant colour),
@@ -186,19 +215,11 @@ def _ours_and_floor(ctx, lesson, lctx, sc, repeats: int, rounds: int = 1):
     floor = [Pass(_floor_pipeline(), floor_target, rnd.gpu_geometry(s.mesh),
                   uniforms=s.uniforms()) for _ in passes]
     try:
-        _frame(ctx, passes, target, 2)
-        _frame(ctx, floor, floor_target, 2)                       # warm-up: compile, upload
-        ours, base = [], []
-        for _ in range(rounds):
-            pair = [(_frame(ctx, passes, target, 1), _frame(ctx, floor, floor_target, 1))
-                    for _ in range(repeats)]
-            ours.append(statistics.median(p[0] for p in pair))
-            base.append(statistics.median(p[1] for p in pair))
-        return ours, base, len(passes)
+        t = interleaved(ctx, {"ours": (passes, target), "floor": (floor, floor_target)},
+                        repeats, rounds)
+        return t["ours"], t["floor"], len(passes)
     finally:
-        transient = {id(p.geometry): p.geometry for p in passes if p.geometry.transient}
-        for obj in [*resources, floor_target, *transient.values()]:
-            obj.release()
+        rnd.release_built(passes, [*resources, floor_target])
 
 
 def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None = None,
@@ -212,38 +233,30 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
     frames (the medians of the rounds, their spread in the JSON). ``render()``: the lesson's
     ``render`` as the checker calls it (build, draw, read, release). pyrender draws the same
     mesh in a worker process of its own (in one process with ours it has crashed llvmpipe)."""
-    import json
     import platform
     import numpy as np
     from .engine import gpu
     ctx = gpu.context()
     rows = []
-    for lesson in lessons.all_lessons():
-        if lesson_ids and lesson.id not in lesson_ids:
-            continue
-        lesson.require_solution("bench --frames")
-        scenes = [_resized(lesson.scene(n), size) for n in lesson.scenes]
-        lctx = _solution_context(lesson, scenes)
-        render_fn = lesson.hook("render")
-        for sc in scenes:
-            ours, base, n_passes = _ours_and_floor(ctx, lesson, lctx, sc, repeats, rounds)
-            times = []
-            for _ in range(max(3, repeats // 4)):
-                t = time.perf_counter()
-                render_fn(sc, lctx)
-                times.append((time.perf_counter() - t) * 1000)
-            py_ms = _pyrender_in_worker(lesson.id, sc.name, size, repeats)
-            row = {"lesson": lesson.id, "scene": sc.name, "passes": n_passes,
-                   "ms": statistics.median(ours), "ms_rounds": ours,
-                   "floor_ms": statistics.median(base), "floor_rounds": base,
-                   "render_ms": statistics.median(times), "pyrender_ms": py_ms}
-            row["vs_floor"] = row["ms"] / row["floor_ms"]
-            row["render_vs_floor"] = row["render_ms"] / row["floor_ms"]
-            row["fps_vs_pyrender"] = py_ms / row["ms"] if py_ms else None
-            rows.append(row)
-            print(f"{lesson.id}/{sc.name}: {row['ms']:.2f} ms ({row['vs_floor']:.2f}× floor), "
-                  f"render() {row['render_ms']:.2f} ms, pyrender "
-                  + (f"{py_ms:.2f} ms" if py_ms else "not installed"), file=sys.stderr)
+    for lesson, lctx, sc in solution_scenes(size, lesson_ids, "bench --frames"):
+        ours, base, n_passes = _ours_and_floor(ctx, lesson, lctx, sc, repeats, rounds)
+        times = []
+        for _ in range(max(3, repeats // 4)):
+            t = time.perf_counter()
+            lesson.hook("render")(sc, lctx)
+            times.append((time.perf_counter() - t) * 1000)
+        py_ms = _pyrender_in_worker(lesson.id, sc.name, size, repeats)
+        row = {"lesson": lesson.id, "scene": sc.name, "passes": n_passes,
+               "ms": statistics.median(ours), "ms_rounds": ours,
+               "floor_ms": statistics.median(base), "floor_rounds": base,
+               "render_ms": statistics.median(times), "pyrender_ms": py_ms}
+        row["vs_floor"] = row["ms"] / row["floor_ms"]
+        row["render_vs_floor"] = row["render_ms"] / row["floor_ms"]
+        row["fps_vs_pyrender"] = py_ms / row["ms"] if py_ms else None
+        rows.append(row)
+        print(f"{lesson.id}/{sc.name}: {row['ms']:.2f} ms ({row['vs_floor']:.2f}× floor), "
+              f"render() {row['render_ms']:.2f} ms, pyrender "
+              + (f"{py_ms:.2f} ms" if py_ms else "not installed"), file=sys.stderr)
     info = {"size": size, "repeats": repeats, "rounds": rounds, "renderer": gpu.info(),
             "machine": platform.platform(), "cpus": os.cpu_count(),
             "python": platform.python_version(), "numpy": np.__version__}
@@ -257,13 +270,19 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
         lines.append(f"| {r['lesson']} | {r['scene']} | {r['passes']} | {r['ms']:.2f} | "
                      f"{r['floor_ms']:.2f} | {r['vs_floor']:.2f} | {r['render_ms']:.2f} | "
                      f"{r['render_vs_floor']:.2f} | {py_cells} |")
+    write_report(out, "frames", info, rows, lines)
+    return 0 if all(np.isfinite(r["ms"]) for r in rows) else 1
+
+
+def write_report(out, name: str, info: dict, rows: list, lines: list[str]) -> None:
+    """``<out>/<name>.json`` (info and rows) and ``<name>.md`` (the table), printed too."""
+    import json
     out = Path(out or Path("out") / "bench")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "frames.json").write_text(json.dumps({"info": info, "rows": rows}, indent=2))
-    (out / "frames.md").write_text("\n".join(lines) + "\n")
+    (out / f"{name}.json").write_text(json.dumps({"info": info, "rows": rows}, indent=2))
+    (out / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    print(f"wrote {out / 'frames.md'} and {out / 'frames.json'}")
-    return 0 if all(np.isfinite(r["ms"]) for r in rows) else 1
+    print(f"wrote {out / f'{name}.md'} and {out / f'{name}.json'}")
 
 
 def _fit(xs, ys) -> tuple[float, float]:

@@ -435,6 +435,10 @@ def cmd_bench(a) -> int:
     if a.frames:
         from .bench import frames
         return frames(a.size, a.repeats)
+    if a.shader_cost:
+        from .shadercost import shader_cost
+        return shader_cost(a.size, a.repeats, lesson_ids=[lessons.get(a.lesson).id] if a.lesson
+                           else None)
     if a.watch_latency:
         from .bench import watch_latency
         lessons.get(a.lesson or "phong-table").require_solution("bench --watch-latency")
@@ -598,6 +602,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--frames", action="store_true",
                    help="every lesson scene's frame against the floor (rasterising and readback "
                         "alone) and pyrender, side by side")
+    s.add_argument("--shader-cost", action="store_true",
+                   help="every lesson scene's frame split into floor, interpolation, shader "
+                        "arithmetic and texture lookups (optionally of LESSON only)")
     s.add_argument("--watch-latency", action="store_true",
                    help="save -> verdict of `playground watch` over 20 saves")
     s.add_argument("--scaling", action="store_true",

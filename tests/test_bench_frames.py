@@ -76,3 +76,32 @@ def test_bench_all_quick_runs_every_lessons_bench(tmp_path):
     assert {r["lesson"] for r in meta["runs"]} == {l.id for l in lessons.all_lessons()}
     assert all(r["status"] == "ok" and r["files"] for r in meta["runs"]), meta["runs"]
     assert meta["renderer"]["renderer"] and meta["python"] and meta["quick"] is True
+
+
+def test_shader_cost_splits_every_scene_and_really_removes_the_lookups(tmp_path):
+    """`playground bench --shader-cost`: four finite timings per scene, in JSON and Markdown; and
+    for every scene of every lesson the "no sampling" stand-in compiles with no sampler left
+    in any of its programs (so its difference from the full frame is the lookups' cost)."""
+    from playground import shadercost
+    from playground.engine.passes import program
+    assert shadercost.shader_cost(size=32, repeats=2, rounds=1, out=tmp_path,
+                                  lesson_ids=["phong-table"]) == 0
+    rows = json.loads((tmp_path / "shader_cost.json").read_text())["rows"]
+    assert [r["scene"] for r in rows] == list(lessons.get("phong-table").scenes)
+    assert all(np.isfinite(r[v]) and r[v] > 0 for r in rows for v in shadercost.VARIANTS)
+    for lesson in lessons.all_lessons():
+        scenes = [bench._resized(lesson.scene(n), 16) for n in lesson.scenes]
+        lctx = bench._solution_context(lesson, scenes)
+        sampled = 0
+        for sc in scenes:
+            passes, _, resources = lesson.module("passes").build(sc, lctx)
+            try:
+                for p in passes:
+                    full = program(p.pipeline)
+                    bare = program(shadercost._no_sampling(p).pipeline)
+                    sampled += sum(name in full for name in p.textures)
+                    assert not [name for name in p.textures if name in bare], (lesson.id, sc.name)
+            finally:
+                for obj in resources:
+                    obj.release()
+        assert sampled, lesson.id            # the lesson's frames sample: the test could fail

@@ -92,8 +92,8 @@ def test_cycle_finder_finds_a_cycle():
 
 
 def test_every_module_is_in_a_wing_or_at_the_top():
-    top = {"playground", "playground.cli", "playground.bench", "playground.watch",
-           "playground.api", "playground.slides", "playground.__main__"}
+    top = {"playground", "playground.cli", "playground.bench", "playground.shadercost",
+           "playground.watch", "playground.api", "playground.slides", "playground.__main__"}
     for name in graph():
         assert wing(name) != "top" or name in top, f"{name} belongs in one of the wings"
 

@@ -1,4 +1,6 @@
 """The pass layer: state isolation, readback orientation and precision, shader error mapping."""
+import re
+
 import numpy as np
 import pytest
 
@@ -165,3 +167,72 @@ def test_kept_gpu_objects_live_as_long_as_their_pins_and_within_the_bound(monkey
     for _, (_, value) in list(passes._KEPT.items()):
         value.release()
     passes._KEPT.clear()
+
+
+SWITCH = Source("switch.frag", """
+uniform int u_which;
+uniform vec4 u_color;
+uniform float u_gain;
+uniform sampler2D u_tex;
+in vec2 v_uv;
+out vec4 frag_color;
+void main() {
+    vec4 c = u_which == 1 ? u_color * u_gain : texture(u_tex, v_uv);
+    frag_color = c;
+}
+""")
+
+
+def test_a_specialised_pipeline_draws_what_its_uniforms_would(ctx):
+    """Pipeline.specialised turns the named uniforms into constants (the program has none of
+    them left) and draws exactly what the uniform values draw, floats to the bit."""
+    from playground.engine.passes import program
+    tex = Texture(np.linspace(0, 1, 4 * 4 * 3).reshape(4, 4, 3))
+    plain = Pipeline((VERT,), (SWITCH,))
+    values = {"u_which": 1, "u_color": (0.1, 0.7, 1.0 / 3.0, 1.0), "u_gain": 1e-5 * 3.7}
+    out = {}
+    for name, pipe in (("plain", plain), ("constant", plain.specialised(values))):
+        t = Target(8, 8)
+        run(Pass(pipe, t, _quad(2.0), uniforms=values, textures={"u_tex": tex}, depth_test=False))
+        out[name] = t.read()
+        t.release()
+    assert np.array_equal(out["plain"], out["constant"])
+    assert out["plain"][4, 4, 1] == np.float32(np.float32(0.7) * np.float32(3.7e-5))
+    prog = program(plain.specialised(values))
+    assert not {"u_which", "u_color", "u_gain", "u_tex"} & set(prog)    # folded: no sampler left
+    assert "u_which" in program(plain)
+    assert plain.specialised(values).general is plain
+    assert plain.specialised({"u_which": 1}).specialised({"u_gain": 2.0}).general is plain
+
+
+@pytest.mark.parametrize("values, says", [
+    ({"u_missing": 1}, "declares uniform u_missing 0 times"),
+    ({"u_color": (1.0, 2.0)}, "u_color (vec4) cannot be the constant"),
+    ({"u_gain": float("nan")}, "u_gain (float) cannot be the constant"),
+    ({"u_tex": 0}, "u_tex (sampler2D) cannot be the constant"),
+])
+def test_specialising_what_is_not_a_plain_uniform_is_an_error(values, says):
+    with pytest.raises(ValueError, match=re.escape(says)):
+        Pipeline((VERT,), (SWITCH,)).specialised(values)
+
+
+def test_a_released_target_is_reused_by_the_next_of_its_size_and_format(ctx):
+    """Lessons make a target per render: the framebuffer of a released one serves the next of
+    the same size, format and depth (none made per re-render), at most SPARE_TARGETS kept."""
+    from playground.engine import passes
+    tex = Texture(np.ones((2, 2, 3)))
+    first = Target(24, 16)
+    fbo = first.fbo
+    first.release()
+    again = Target(24, 16)
+    assert again.fbo is fbo and Target(24, 16, depth=False).fbo is not fbo
+    assert Target(24, 16, "uint8").fbo is not fbo
+    run(Pass(PIPE, again, _quad(2.0), uniforms={"u_color": (0.25, 0.5, 1.0, 1.0)},
+             textures={"u_tex": tex}, depth_test=False))
+    np.testing.assert_array_equal(again.read()[8, 12], [0.25, 0.5, 1.0, 1.0])
+    many = [Target(8 + i, 8) for i in range(3 * passes.SPARE_TARGETS)]
+    for t in many:
+        t.release()
+    assert len(passes._SPARE_TARGETS) == passes.SPARE_TARGETS
+    freed = [type(t.fbo.mglo).__name__ == "InvalidObject" for t in many]
+    assert all(freed[:-passes.SPARE_TARGETS]) and not any(freed[-passes.SPARE_TARGETS:])

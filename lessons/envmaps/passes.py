@@ -152,7 +152,8 @@ def build(scene, ctx):
     base = s.uniforms()
     geo = rnd.gpu_geometry(s.mesh)
     if path == "pixel":
-        passes = [Pass(_pixel_pipeline(ctx, kind), target, geo,
+        pipe = _pixel_pipeline(ctx, kind).specialised(s.constants())
+        passes = [Pass(pipe, target, geo,
                        uniforms={**base, "u_world_to_map": world_to_map},
                        textures={k: (t, sampler) for k, t in tex.items()})]
     elif path == "vertex":

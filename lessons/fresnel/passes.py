@@ -107,9 +107,10 @@ def build(scene, ctx):
     cube = Sampler("linear")
     try:
         if path == "pixel":
-            passes = [Pass(pixel_pipeline(ctx, "pixel_main.frag"), target,
-                           rnd.gpu_geometry(s.mesh),
-                           uniforms={**s.uniforms(), **material_uniforms(scene, len(table))},
+            uniforms = {**s.uniforms(), **material_uniforms(scene, len(table))}
+            pipe = pixel_pipeline(ctx, "pixel_main.frag").specialised(
+                {**s.constants(), "u_variant": uniforms["u_variant"]})
+            passes = [Pass(pipe, target, rnd.gpu_geometry(s.mesh), uniforms=uniforms,
                            textures={"u_fresnel": tex, "u_env_radiance": (radiance_tex, cube),
                                      "u_env_irradiance": (irradiance_tex, cube)})]
         else:

@@ -177,7 +177,10 @@ def build(scene, ctx):
     output = scene.render.get("output", "shade")
     defines = (("CUBE_MAPS",) if p["kind"] == "cube" else ()) + \
         (("PER_PIXEL",) if output == "per-pixel" else ())
-    passes = [Pass(_pipeline(ctx, "pixel_main.frag", defines=defines), target,
+    # the switches a scene fixes are constants of its pipeline: no branch left on them
+    pipe = _pipeline(ctx, "pixel_main.frag", defines=defines).specialised(
+        {**s.constants(), **{k: uniforms[k] for k in ("u_output", "u_transmissive", "u_thin")}})
+    passes = [Pass(pipe, target,
                    rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures=textures)]
     ctx.stats[scene.name] = {"maps": {k: f"{p['kind']} {len(maps[k][0])}², n = {v:g}"
                                       for k, v in lobes(scene).items()},

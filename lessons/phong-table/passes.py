@@ -67,7 +67,9 @@ def build(scene, ctx):
             passes = [Pass(VERTEX_PATH, target, rnd.gpu_geometry(s.mesh, a_texcoord0=coords),
                            uniforms=uniforms, textures={"u_table": tex})]
         else:
-            passes = [Pass(pixel_pipeline(ctx, "pixel_main.frag"), target,
+            pipe = pixel_pipeline(ctx, "pixel_main.frag").specialised(
+                {**s.constants(), "u_model": uniforms["u_model"]})
+            passes = [Pass(pipe, target,
                            rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures={"u_table": tex})]
     except BaseException:
         target.release()

@@ -64,7 +64,13 @@ def build(scene, ctx):
     if path == "exact":                     # before any GL object exists: nothing to release
         uniforms.update(_object_uniforms(scene, s),
                         u_depth=int(scene.extra.get("trace", {}).get("depth", 8)))
-    pipe = _pipeline(ctx, "exact_main.frag" if path == "exact" else "pixel_main.frag")
+    if path == "exact":
+        # kept on uniforms: folding the sphere into the tracer's arithmetic moves a few chaotic
+        # rim pixels (total internal reflection, depth 32) by 5 % against the reference
+        pipe = _pipeline(ctx, "exact_main.frag")
+    else:
+        pipe = _pipeline(ctx, "pixel_main.frag").specialised(
+            {**s.constants(), "u_output": uniforms["u_output"]})
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
     passes = [Pass(pipe, target, rnd.gpu_geometry(s.mesh), uniforms=uniforms,
                    textures={"u_env_radiance": (environment(), Sampler("linear"))})]

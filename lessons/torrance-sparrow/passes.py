@@ -136,7 +136,8 @@ def build(scene, ctx):
         if path == "pixel":
             scaled = {**base, "u_specular": tuple(np.asarray(base["u_specular"], dtype=float)
                                                   * s1 * s2)}
-            passes = [Pass(_pixel_pipeline(ctx, "pixel_main.frag"), target,
+            pipe = _pixel_pipeline(ctx, "pixel_main.frag").specialised(s.constants())
+            passes = [Pass(pipe, target,
                            rnd.gpu_geometry(s.mesh), uniforms=scaled,
                            textures={"u_t1": tex1, "u_t2": tex2})]
         else:

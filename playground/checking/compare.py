@@ -150,10 +150,22 @@ def energy_failures(e: dict, tol: dict) -> list[str]:
     return msgs
 
 
+_DISPLAYS: dict = {}     # id -> (read-only image, its display): the references of a process
+
+
 def display(img: np.ndarray) -> np.ndarray:
-    """What the student sees: sRGB-encoded, clamped, as float32 in [0, 1]."""
+    """What the student sees: sRGB-encoded, clamped, as float32 in [0, 1]. A read-only image
+    (a loaded reference: every check's pictures show it) is encoded once per process."""
     from ..engine.images import encode_srgb
-    return encode_srgb(img[..., :3]).astype(np.float32) / 255
+    hit = _DISPLAYS.get(id(img))
+    if hit is not None and hit[0] is img:
+        return hit[1].copy()                # the caller's own (FLIP wants a writable array)
+    out = encode_srgb(img[..., :3]).astype(np.float32) / 255
+    if isinstance(img, np.ndarray) and not img.flags.writeable:
+        if len(_DISPLAYS) >= 64:
+            _DISPLAYS.clear()
+        _DISPLAYS[id(img)] = (img, out.copy())
+    return out
 
 
 def flip_error(a_display: np.ndarray, r_display: np.ndarray):
@@ -230,7 +242,7 @@ def attach_flip(res: ImageResult, actual, reference) -> ImageResult:
     """Add the FLIP map and mean to a result (they inform, they do not decide)."""
     a = np.nan_to_num(np.asarray(actual, dtype=np.float64)[..., :3], nan=0.0, posinf=0.0,
                       neginf=0.0)
-    res.display = (display(a), display(np.asarray(reference, dtype=np.float64)[..., :3]))
+    res.display = (display(a), display(reference))
     res.flip, mean_flip = flip_error(*res.display)
     res.figures["flip_mean"] = mean_flip if res.flip is not None else None
     if res.flip is None:

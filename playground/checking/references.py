@@ -27,6 +27,8 @@ def load(lesson) -> dict:
     key = tuple((str(p), p.stat().st_mtime_ns) for _, p in files)
     if key not in _LOADED:
         _LOADED[key] = {n: images.read(p) for n, p in files}
+        for img in _LOADED[key].values():
+            img.setflags(write=False)       # shared by every check of the process
     return dict(_LOADED[key])
 
 

@@ -72,12 +72,51 @@ _SEAMLESS = 0x884F                         # GL_TEXTURE_CUBE_MAP_SEAMLESS; moder
 class Pipeline:
     vertex: tuple[Source, ...]
     fragment: tuple[Source, ...]
+    # what a specialised pipeline was made from (benchmarks compare the two); not its identity
+    general: "Pipeline | None" = field(default=None, compare=False, repr=False)
 
+    def specialised(self, values: dict) -> "Pipeline":
+        """This pipeline with uniforms fixed at compile time (WebGPU's pipeline-overridable
+        constants): each ``uniform TYPE NAME;`` of the fragment stage named in ``values`` becomes
+        ``const TYPE NAME = value;``, so the compiler folds the branches it decides. For the
+        uniforms a scene or a debug view fixes (``SceneSetup.constants()``, an output switch):
+        llvmpipe runs both sides of a branch on a uniform, masked (``playground bench
+        --shader-cost``). One program per distinct set of values; probes keep the uniforms."""
+        fragment = list(self.fragment)
+        for name, value in sorted(values.items()):
+            pattern = re.compile(rf"^([ \t]*)uniform\s+(\w+)\s+{re.escape(name)}\s*;", re.M)
+            hits = [i for i, src in enumerate(fragment) if pattern.search(src.text)]
+            if len(hits) != 1:
+                raise ValueError(f"specialised: the fragment stage declares uniform {name} "
+                                 f"{len(hits)} times (once, as 'uniform TYPE {name};', is needed)")
+            src = fragment[hits[0]]
+            kind = pattern.search(src.text).group(2)
+            text = pattern.sub(lambda m: f"{m.group(1)}const {kind} {name} = "
+                               f"{_literal(kind, value, name)};", src.text, count=1)
+            fragment[hits[0]] = Source(src.name, text)
+        return Pipeline(self.vertex, tuple(fragment), self.general or self)
 
 # Source i's lines are numbered from i·LINE_STRIDE + 1. Drivers disagree on source-string numbers
 # (Mesa reports most semantic errors as string 0) but not on line numbers, so the line alone says
 # which file an error is in.
 LINE_STRIDE = 100_000
+
+
+def _literal(kind: str, value, name: str) -> str:
+    """A GLSL literal of ``kind`` for a uniform's value, exactly as the uniform would hold it
+    (floats through float32: its shortest decimal parses back to the same float)."""
+    v = np.atleast_1d(np.asarray(value, dtype=np.float64)).ravel()
+    size = {"int": 1, "bool": 1, "float": 1}.get(kind) or (int(kind[-1]) if kind[-1] in "234"
+                                                         and kind[:-1] in ("vec", "ivec") else 0)
+    if size == 0 or v.size != size or not np.all(np.isfinite(v)):
+        raise ValueError(f"specialised: {name} ({kind}) cannot be the constant {value!r}")
+    if kind in ("int", "ivec2", "ivec3", "ivec4"):
+        parts = [str(int(x)) for x in v]
+    elif kind == "bool":
+        parts = ["true" if v[0] else "false"]
+    else:
+        parts = [repr(float(np.float32(x))) for x in v]
+    return parts[0] if size == 1 else f"{kind}({', '.join(parts)})"
 
 
 def _assemble(sources) -> tuple[str, list[str]]:
@@ -258,9 +297,14 @@ class Target:
     def __init__(self, width: int, height: int, precision: str = "float32", depth: bool = True):
         ctx = gpu.context()
         self.size, self.precision = (int(width), int(height)), precision
-        self.color = ctx.texture(self.size, 4, dtype=_DTYPES[precision])
-        self.depth = ctx.depth_renderbuffer(self.size) if depth else None
-        self.fbo = ctx.framebuffer([self.color], self.depth)
+        self._key = (self.size, precision, depth)
+        spare = [i for i, (key, _) in enumerate(_SPARE_TARGETS) if key == self._key]
+        if spare:               # a released target's framebuffer: a re-render makes none
+            self.color, self.depth, self.fbo = _SPARE_TARGETS.pop(spare[-1])[1]
+        else:
+            self.color = ctx.texture(self.size, 4, dtype=_DTYPES[precision])
+            self.depth = ctx.depth_renderbuffer(self.size) if depth else None
+            self.fbo = ctx.framebuffer([self.color], self.depth)
         _made(self)
 
     def read(self) -> np.ndarray:
@@ -275,14 +319,24 @@ class Target:
 
     def read_float(self) -> np.ndarray:
         px = self.read()
-        return px.astype(np.float32) / 255.0 if px.dtype == np.uint8 else px
+        # one pass, the same floats as px.astype(np.float32) / 255
+        return np.divide(px, np.float32(255), dtype=np.float32) if px.dtype == np.uint8 else px
 
     def release(self):
+        """Give the framebuffer back: the last :data:`SPARE_TARGETS` released are kept for the
+        next target of the same size and format (what it holds is undefined, as a new one's
+        is, until a pass clears it), older ones freed."""
         if not _released(self):
             return
-        for obj in (self.fbo, self.color, self.depth):
-            if obj is not None:
-                obj.release()
+        _SPARE_TARGETS.append((self._key, (self.color, self.depth, self.fbo)))
+        while len(_SPARE_TARGETS) > SPARE_TARGETS:
+            for obj in _SPARE_TARGETS.pop(0)[1]:
+                if obj is not None:
+                    obj.release()
+
+
+_SPARE_TARGETS: list = []       # ((size, precision, depth), GL objects), least recent first
+SPARE_TARGETS = 8
 
 
 class Geometry:

@@ -33,6 +33,12 @@ class SceneSetup:
                 "u_light_dir": light.direction, "u_light_color": light.color,
                 "u_exact_sphere": self.exact_sphere}
 
+    def constants(self) -> dict:
+        """The uniforms of glsl_fixed/surface.glsl that a scene fixes, for
+        ``Pipeline.specialised``: a pipeline made for this scene has no branch on them."""
+        u = self.uniforms()
+        return {k: u[k] for k in ("u_orthographic", "u_exact_sphere")}
+
 
 def setup(scene) -> SceneSetup:
     """Mesh (cached per mesh spec: several scenes share one), camera and lights of a scene."""
@@ -97,9 +103,15 @@ def run_passes(built) -> np.ndarray:
             run(p)
         return target.read_float()
     finally:
-        transient = {id(p.geometry): p.geometry for p in passes if p.geometry.transient}
-        for obj in [*resources, *transient.values()]:
-            obj.release()
+        release_built(passes, resources)
+
+
+def release_built(passes, resources) -> None:
+    """Release what a lesson's ``build`` made: its resources and the passes' transient geometry
+    (each once)."""
+    transient = {id(p.geometry): p.geometry for p in passes if p.geometry.transient}
+    for obj in [*resources, *transient.values()]:
+        obj.release()
 
 
 def lesson_pipeline(shaders: Path, student: Source, main: str, vertex=None,

@@ -2,9 +2,6 @@
 // per fragment, with the student's reflect_dir(), paraboloid_st() and sphere_st(). Compiled with
 // "#define MAP_KIND 0/1/2" (sphere, cube, paraboloid): only the sampler the scene's map needs
 // exists, since GL forbids a 2D and a cube sampler on one texture unit.
-uniform vec3 u_eye;
-uniform vec3 u_forward;
-uniform int u_orthographic;
 uniform mat3 u_world_to_map;     // the map's frame: a sphere map's eye space, else the world
 
 in vec3 v_position;
@@ -22,9 +19,9 @@ uniform sampler2D u_back;
 
 void main() {
     vec3 n = v_normal, q = v_position;
-    surface(n, q, u_eye, u_forward, u_orthographic);     // glsl_fixed/surface.glsl
+    surface(n, q);                          // glsl_fixed/surface.glsl
     n = normalize(n);
-    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - q);
+    vec3 v = to_viewer(q);
     vec3 r = u_world_to_map * reflect_dir(n, v);
     // textureLod: no mipmaps, and no implicit derivatives inside the branches below
 #if MAP_KIND == 0

@@ -1,9 +1,6 @@
 // The lesson's per-pixel entry point: the unit normal, turned to face the viewer where an
 // interpolated normal points away at a silhouette, and the direction to the viewer, to the
 // student's shade() (or a debug view of its parts).
-uniform vec3 u_eye;
-uniform vec3 u_forward;
-uniform int u_orthographic;
 uniform int u_output;     // 0 shade(); 1 glossy_reflection(r); 2 the term below; 3 F as grey
 uniform float u_reflect_exponent;   // PER_PIXEL: the reflection filtered here by prefilter()
 
@@ -13,8 +10,8 @@ out vec4 frag_color;
 
 void main() {
     vec3 n = v_normal, p = v_position;
-    surface(n, p, u_eye, u_forward, u_orthographic);     // glsl_fixed/surface.glsl
-    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
+    surface(n, p);                          // glsl_fixed/surface.glsl
+    vec3 v = to_viewer(p);
     n = normalize(n);
     if (dot(n, v) < 0.0) n = gl_FrontFacing ? normalize(n - dot(n, v) * v) : -n;
     vec3 r = reflect(-v, n);

@@ -5,9 +5,6 @@
 // the product of the inner reflectances: below 1e-3 for glass after depth 4).
 // Objects: u_object 0 the sphere of surface.glsl (u_exact_sphere), 1 a slab between the planes
 // dot(p, u_slab_normal) = u_slab_front and = u_slab_front - u_slab_thickness.
-uniform vec3 u_eye;
-uniform vec3 u_forward;
-uniform int u_orthographic;
 uniform int u_object;
 uniform int u_depth;
 uniform vec3 u_slab_normal;
@@ -34,8 +31,8 @@ float exit_hit(vec3 p, vec3 d, out vec3 nout) {
 
 void main() {
     vec3 n = v_normal, p = v_position;
-    surface(n, p, u_eye, u_forward, u_orthographic);
-    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
+    surface(n, p);
+    vec3 v = to_viewer(p);
     n = normalize(n);
     float F = fresnel(max(dot(n, v), 0.0), u_eta);
     vec3 L = F * env_radiance(reflect(-v, n));

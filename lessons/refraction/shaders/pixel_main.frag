@@ -1,9 +1,6 @@
 // The lesson's per-pixel entry point (the paper's single interface): the unit normal, turned to
 // face the viewer where an interpolated normal points away at a silhouette (it is then made
 // perpendicular to v: grazing), and the direction to the viewer, to the student's shade().
-uniform vec3 u_eye;
-uniform vec3 u_forward;
-uniform int u_orthographic;
 uniform int u_output;           // 0 shade(); debug views: 1 refract_dir() as (t + 1)/2 (black
                                 // under TIR), 2 fresnel(n·v) as grey
 
@@ -13,8 +10,8 @@ out vec4 frag_color;
 
 void main() {
     vec3 n = v_normal, p = v_position;
-    surface(n, p, u_eye, u_forward, u_orthographic);     // glsl_fixed/surface.glsl
-    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
+    surface(n, p);                          // glsl_fixed/surface.glsl
+    vec3 v = to_viewer(p);
     n = normalize(n);
     if (dot(n, v) < 0.0) n = gl_FrontFacing ? normalize(n - dot(n, v) * v) : -n;
     vec3 t = refract_dir(v, n, u_eta);

@@ -2,9 +2,6 @@
 // sphere's exact one, surface.glsl), the direction to the light and the direction to the
 // viewer to the student's shade().
 uniform vec3 u_light_dir;
-uniform vec3 u_eye;
-uniform vec3 u_forward;
-uniform int u_orthographic;
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -12,7 +9,7 @@ out vec4 frag_color;
 
 void main() {
     vec3 n = v_normal, p = v_position;
-    surface(n, p, u_eye, u_forward, u_orthographic);     // glsl_fixed/surface.glsl
-    vec3 v = u_orthographic == 1 ? -u_forward : normalize(u_eye - p);
+    surface(n, p);                          // glsl_fixed/surface.glsl
+    vec3 v = to_viewer(p);
     frag_color = vec4(shade(n, u_light_dir, v), 1.0);
 }
