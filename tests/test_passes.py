@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from playground.engine import geometry, render
-from playground.engine.passes import (ADD, MULTIPLY, Pass, Pipeline, ShaderError, Source, Target,
-                               Texture, run)
+from playground.engine.passes import (ADD, MULTIPLY, Pass, Pipeline, Sampler, ShaderError,
+                                     Source, Target, Texture, run)
 
 VERT = Source("flat.vert", """
 in vec3 a_position;
@@ -236,3 +236,57 @@ def test_a_released_target_is_reused_by_the_next_of_its_size_and_format(ctx):
     assert len(passes._SPARE_TARGETS) == passes.SPARE_TARGETS
     freed = [type(t.fbo.mglo).__name__ == "InvalidObject" for t in many]
     assert all(freed[:-passes.SPARE_TARGETS]) and not any(freed[-passes.SPARE_TARGETS:])
+
+
+@pytest.mark.parametrize("precision, tol", [("float32", 1e-6), ("float16", 5e-4)])
+def test_a_texture_array_holds_each_layers_own_float64_mip_levels(ctx, precision, tol):
+    """TextureArray: a layer is chosen by the third coordinate, every mip level of every layer
+    is the float64 box mean of its own texels (written here, not by the driver), and the
+    layers do not mix at any level."""
+    from playground.engine.passes import TextureArray
+    layers = np.random.default_rng(1).random((2, 8, 16, 3))
+    layers[1] += 10.0                       # a mixed level would show at once
+    arr = TextureArray(layers, precision=precision, mipmaps=True)
+    frag = Source("array.frag", """
+uniform sampler2DArray u_a;
+uniform float u_layer;
+uniform float u_lod;
+out vec4 frag_color;
+void main() {
+    vec2 st = gl_FragCoord.xy / vec2(16.0, 8.0) * exp2(u_lod);
+    frag_color = vec4(textureLod(u_a, vec3(st, u_layer), u_lod).rgb, 1.0);
+}""")
+    pipe = Pipeline((render.FULLSCREEN_VERT,), (frag,))
+    for layer in (0, 1):
+        for lod in (0, 1, 3, 4):
+            h, w = max(8 >> lod, 1), max(16 >> lod, 1)
+            t = Target(w, h, depth=False)
+            run(Pass(pipe, t, render.fullscreen_quad(), depth_test=False,
+                     textures={"u_a": (arr, Sampler("trilinear"))},
+                     uniforms={"u_layer": float(layer), "u_lod": float(lod)}))
+            got = t.read()[..., :3]
+            t.release()
+            want = layers[layer].reshape(h, 8 // h, w, 16 // w, 3).mean(axis=(1, 3))
+            np.testing.assert_allclose(got, want, rtol=tol, atol=tol, err_msg=f"{layer} {lod}")
+    arr.release()
+    with pytest.raises(ValueError, match="powers of two"):
+        TextureArray(np.zeros((2, 6, 8, 3)), mipmaps=True)
+    with pytest.raises(ValueError, match=r"\(L, H, W"):
+        TextureArray(np.zeros((8, 3)))
+
+
+def test_per_vertex_extras_upload_only_themselves_and_leave_the_mesh_drawable(ctx):
+    """gpu_geometry(mesh, a_texcoord0=...) shares the cached mesh's buffers and triangles: only
+    the extra attribute is a new buffer, released with the transient geometry, after which
+    the mesh still draws."""
+    mesh = geometry.quad(2.0, 2.0)
+    base = render.gpu_geometry(mesh)
+    extra = render.gpu_geometry(mesh, a_texcoord0=np.zeros((len(mesh.positions), 2)))
+    assert extra.transient and not base.transient and extra.ibo is base.ibo
+    assert all(extra.buffers[k][0] is base.buffers[k][0] for k in base.buffers)
+    assert extra.buffers["a_texcoord0"][0] not in [b for b, _ in base.buffers.values()]
+    extra.release()
+    target, tex = Target(4, 4), Texture(np.ones((2, 2, 3)))
+    run(Pass(PIPE, target, base, uniforms={"u_color": (0.5, 0.25, 1.0, 1.0)},
+             textures={"u_tex": tex}, depth_test=False))
+    np.testing.assert_array_equal(target.read()[2, 2], [0.5, 0.25, 1.0, 1.0])

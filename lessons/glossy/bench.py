@@ -22,7 +22,6 @@ from playground.bench import markdown_table, plot_speed_error, timed_run
 from playground.checking import lessons
 from playground.checking.sandbox import StudentRun
 from playground.checking.submission import Context
-from playground.engine import render
 from playground.optics import prefilter as pf
 
 HERE = Path(__file__).resolve().parent
@@ -74,8 +73,7 @@ def methods(res: int, quick: bool) -> list[dict]:
                          **_errors(sh[pick], ref)})
         for k in SAMPLES[:2] if quick else SAMPLES:
             def gpu():                     # the pass itself, not the cache
-                pipe = passes._pipeline(ctx, "prefilter_main.frag",
-                                        vertex=(render.FULLSCREEN_VERT,))
+                pipe = passes.prefilter_pipeline(ctx, "paraboloid")
                 return passes._prefilter_pass(pipe, passes._source_bindings("soft_sun", res), n,
                                               "paraboloid", res, k, res)
             s, m = _best(gpu)

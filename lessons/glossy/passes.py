@@ -15,7 +15,7 @@ from playground.engine import cache, gpu
 from playground.engine import render as rnd
 from playground.engine import schema
 from playground.engine.passes import CubeTexture, Pass, Pipeline, Sampler, Source, Target, \
-    Texture, kept, run
+    Texture, TextureArray, kept, run
 
 from .truth import fresnel_table, source_map
 
@@ -46,12 +46,13 @@ _SOURCES: dict = {}
 _SOURCE_DIGESTS: dict = {}        # (name, res) -> the source texels' digest (the maps' cache key)
 
 
-def source_textures(environment="soft_sun", res=SOURCE_RES):
-    """The source paraboloid's two halves as mip-mapped textures, made once per process."""
+def source_texture(environment="soft_sun", res=SOURCE_RES):
+    """The source paraboloid's two halves as one mip-mapped texture array, made once per
+    process."""
     key = (environment, res)
     if key not in _SOURCES:
         halves = source_map(environment, res)
-        _SOURCES[key] = tuple(Texture(h, mipmaps=True) for h in halves)
+        _SOURCES[key] = TextureArray(halves, mipmaps=True)
         _SOURCE_DIGESTS[key] = hashlib.sha256(np.asarray(halves).tobytes()).hexdigest()
     return _SOURCES[key]
 
@@ -60,16 +61,15 @@ def set_source(name, halves) -> None:
     """Make a source of one's own (2, res, res, 3), res a power of two, known as ``name`` to
     :func:`prefiltered` (tests: a single bright texel, a constant map)."""
     halves = np.asarray(halves, dtype=np.float32)
-    for tex in _SOURCES.pop((name, halves.shape[1]), ()):
-        tex.release()
-    _SOURCES[(name, halves.shape[1])] = tuple(Texture(h, mipmaps=True) for h in halves)
+    old = _SOURCES.pop((name, halves.shape[1]), None)
+    if old is not None:
+        old.release()
+    _SOURCES[(name, halves.shape[1])] = TextureArray(halves, mipmaps=True)
     _SOURCE_DIGESTS[(name, halves.shape[1])] = hashlib.sha256(halves.tobytes()).hexdigest()
 
 
 def _source_bindings(environment, res) -> dict:
-    front, back = source_textures(environment, res)
-    tri = Sampler("trilinear")
-    return {"u_source_front": (front, tri), "u_source_back": (back, tri)}
+    return {"u_source": (source_texture(environment, res), Sampler("trilinear"))}
 
 
 # ---- prefiltering: the student's prefilter() over every texel of a map --------------------------
@@ -80,7 +80,7 @@ def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environmen
     Cached (memory and disk, :mod:`playground.engine.cache`) keyed by the GLSL that makes it
     (the student's file and the lesson's), the renderer, source, lobe, resolution and sample
     count: a scene re-render does not re-filter, an edit of the student's file does."""
-    pipe = _pipeline(ctx, "prefilter_main.frag", vertex=(rnd.FULLSCREEN_VERT,))
+    pipe = prefilter_pipeline(ctx, kind)
     code = hashlib.sha256("\0".join(src.text for src in pipe.fragment).encode()).hexdigest()
     # the source first, cached or not: a student pack's recording must see it asked for, and
     # the key names it by its texels' digest
@@ -91,6 +91,12 @@ def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environmen
            "samples": int(samples)}
     return cache.cached("glossy-maps", key, lambda: _prefilter_pass(
         pipe, textures, exponent, kind, res, samples, source_res))
+
+
+def prefilter_pipeline(ctx, kind: str) -> Pipeline:
+    """The prefilter pass's pipeline for an output map kind (a constant of it)."""
+    return _pipeline(ctx, "prefilter_main.frag", vertex=(rnd.FULLSCREEN_VERT,)).specialised(
+        {"u_out_kind": KIND_ID[kind]})
 
 
 def _prefilter_pass(pipe, textures, exponent, kind, res, samples, source_res) -> np.ndarray:
@@ -113,9 +119,8 @@ def _map_bindings(name, arr, kind) -> tuple:
     if kind == "cube":
         tex = CubeTexture(arr)
         return tex, {f"u_{name}_cube": (tex, Sampler("linear"))}
-    front, back = Texture(arr[0]), Texture(arr[1])
-    return front, back, {f"u_{name}_front": (front, Sampler("linear")),
-                         f"u_{name}_back": (back, Sampler("linear"))}
+    halves = TextureArray(arr)
+    return halves, {f"u_{name}_map": (halves, Sampler("linear"))}
 
 
 _DUMMIES: dict = {}
@@ -125,14 +130,14 @@ def _unused_bindings(textures) -> dict:
     """1-texel stand-ins for the samplers a scene leaves unused: GL refuses to draw where two
     samplers of different types (2D, cube) share a unit, as unset ones do (unit 0)."""
     if not _DUMMIES:
-        _DUMMIES["2d"], _DUMMIES["cube"] = Texture(np.zeros((1, 1, 3))), CubeTexture(np.zeros((6, 1, 1, 3)))
+        _DUMMIES["halves"] = TextureArray(np.zeros((2, 1, 1, 3)))
+        _DUMMIES["cube"] = CubeTexture(np.zeros((6, 1, 1, 3)))
     out = {}
     for name in ("reflection", "transmission", "diffuse"):
         if f"u_{name}_cube" not in textures:
             out[f"u_{name}_cube"] = (_DUMMIES["cube"], Sampler("nearest"))
-        for half in ("front", "back"):
-            if f"u_{name}_{half}" not in textures:
-                out[f"u_{name}_{half}"] = (_DUMMIES["2d"], Sampler("nearest"))
+        if f"u_{name}_map" not in textures:
+            out[f"u_{name}_map"] = (_DUMMIES["halves"], Sampler("nearest"))
     return out
 
 

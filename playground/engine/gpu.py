@@ -72,3 +72,24 @@ def info() -> dict:
         "seamless_cube_map": "GL_ARB_seamless_cube_map" in ctx.extensions or ctx.version_code >= 320,
         "max_texture_size": ctx.info.get("GL_MAX_TEXTURE_SIZE"),
     }
+
+
+_GL_FUNCTIONS: dict = {}
+
+
+def gl_function(name: str, *argtypes):
+    """A core GL entry point that moderngl does not wrap (glTexSubImage3D at a mip level), as a
+    ctypes function of ``argtypes`` returning nothing, looked up through EGL's
+    eglGetProcAddress in the current context's driver."""
+    fn = _GL_FUNCTIONS.get(name)
+    if fn is None:
+        context()
+        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
+        egl.eglGetProcAddress.restype = ctypes.c_void_p
+        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+        address = egl.eglGetProcAddress(name.encode())
+        if not address:
+            raise GPUError(f"the GL driver has no {name} (OpenGL 3.3 requires it)")
+        fn = _GL_FUNCTIONS[name] = ctypes.CFUNCTYPE(None, *argtypes)(address)
+    return fn
+

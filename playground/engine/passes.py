@@ -254,16 +254,75 @@ class Texture:
                 self.release()
                 raise ValueError(f"a mip-mapped texture needs sides that are powers of two, got "
                                  f"{w} × {h}")
-            self.gl.build_mipmaps()              # allocates the levels; each is written below
-            level, k = a[::-1], 0
-            while level.shape[0] > 1 or level.shape[1] > 1:
-                hh, ww = max(level.shape[0] // 2, 1), max(level.shape[1] // 2, 1)
-                level = level.reshape(hh, level.shape[0] // hh, ww, level.shape[1] // ww,
-                                      -1).mean(axis=(1, 3))
-                k += 1
-                texels = _texels(level, precision)
-                self.gl.write(texels.tobytes(), level=k)
-                self.nbytes += texels.nbytes
+            self.nbytes += _write_mipmaps(self.gl, a[::-1], precision)
+
+    def release(self):
+        if _released(self):
+            self.gl.release()
+
+
+def _write_mipmaps(gl, a: np.ndarray, precision: str) -> int:
+    """Every mip level of ``a`` (..., H, W, C), GL's row order, as 2 × 2 box means of the level
+    above in float64, written to the texture ``gl``; the bytes written."""
+    gl.build_mipmaps()                           # allocates the levels; each is written below
+    level, k, nbytes = a, 0, 0
+    while level.shape[-3] > 1 or level.shape[-2] > 1:
+        h, w = level.shape[-3:-1]
+        hh, ww = max(h // 2, 1), max(w // 2, 1)
+        level = level.reshape(*level.shape[:-3], hh, h // hh, ww, w // ww,
+                              level.shape[-1]).mean(axis=(-4, -2))
+        k += 1
+        texels = _texels(level, precision)
+        if level.ndim == 4:                      # a texture array: all layers of level k
+            _write_array_level(gl, texels, k)
+        else:
+            gl.write(texels.tobytes(), level=k)
+        nbytes += texels.nbytes
+    return nbytes
+
+
+def _write_array_level(gl, texels: np.ndarray, level: int) -> None:
+    """glTexSubImage3D of every layer at mip ``level`` (moderngl's TextureArray.write has no
+    level), bound where moderngl binds for its own uploads."""
+    import ctypes
+    c_int, c_uint = ctypes.c_int, ctypes.c_uint
+    sub = gpu.gl_function("glTexSubImage3D", c_uint, c_int, c_int, c_int, c_int, c_int, c_int,
+                          c_int, c_uint, c_uint, ctypes.c_void_p)
+    store = gpu.gl_function("glPixelStorei", c_uint, c_int)
+    layers, h, w, c = texels.shape
+    fmt = {1: 0x1903, 2: 0x8227, 3: 0x1907, 4: 0x1908}[c]            # RED, RG, RGB, RGBA
+    kind = {np.dtype(np.float32): 0x1406, np.dtype(np.float16): 0x140B,
+            np.dtype(np.uint8): 0x1401}[texels.dtype]                 # FLOAT, HALF, UBYTE
+    data = np.ascontiguousarray(texels)
+    gl.use(location=gpu.context().default_texture_unit)
+    store(0x0CF5, 1)                                                  # GL_UNPACK_ALIGNMENT
+    sub(0x8C1A, level, 0, 0, 0, w, h, layers, fmt, kind, data.ctypes.data)   # 2D_ARRAY
+
+
+class TextureArray:
+    """Layers of one size (L, H, W[, C]), each top row first, as a 2D texture array: GLSL's
+    ``sampler2DArray``, layer chosen by the third coordinate. One lookup reaches any layer (a
+    dual-paraboloid map's two halves), where two textures would take a branch — and llvmpipe
+    samples both sides of a branch. Filtering and clamping stay within a layer. ``precision``
+    and ``mipmaps`` as for :class:`Texture`."""
+
+    def __init__(self, layers, precision: str = "float32", mipmaps: bool = False):
+        a = np.asarray(layers, dtype=np.float64)
+        a = a[..., None] if a.ndim == 3 else a
+        if a.ndim != 4 or not 1 <= a.shape[3] <= 4:
+            raise ValueError(f"texture array data must be (L, H, W[, 1..4]), got shape "
+                             f"{np.shape(layers)}")
+        h, w = a.shape[1:3]
+        if mipmaps and (h & (h - 1) or w & (w - 1)):
+            raise ValueError(f"a mip-mapped texture needs sides that are powers of two, got "
+                             f"{w} × {h}")
+        data = _texels(a[:, ::-1], precision)
+        self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes
+        self.gl = gpu.context().texture_array((w, h, a.shape[0]), a.shape[3], data.tobytes(),
+                                              dtype=_DTYPES[precision])
+        _made(self)
+        if mipmaps:
+            self.nbytes += _write_mipmaps(self.gl, a[:, ::-1], precision)
 
     def release(self):
         if _released(self):
@@ -342,17 +401,22 @@ SPARE_TARGETS = 8
 class Geometry:
     """Vertex buffers of a mesh on the GPU: attribute name -> (N, k) float array, plus triangles."""
 
-    def __init__(self, attributes: dict, indices, transient: bool = False):
+    def __init__(self, attributes: dict, indices, transient: bool = False,
+                 base: "Geometry | None" = None):
         """``transient``: made for one render (per-vertex data of a student's), released by
         whoever runs it (:func:`playground.engine.render.run_passes` does); cached meshes are
-        not."""
+        not. ``base``: a geometry whose buffers and triangles this one shares (``indices`` is
+        then None) — only ``attributes`` are uploaded, and only they are released with it."""
         ctx = gpu.context()
         self.transient = transient
-        self.buffers = {}
+        self.buffers = dict(base.buffers) if base else {}
+        self._own = set(attributes)
         for name, arr in attributes.items():
             a = np.ascontiguousarray(np.asarray(arr, dtype=np.float32).reshape(len(arr), -1))
             self.buffers[name] = (ctx.buffer(a.tobytes()), f"{a.shape[1]}f")
-        self.ibo = ctx.buffer(np.ascontiguousarray(indices, dtype=np.uint32).tobytes())
+        self._shares_ibo = base is not None
+        self.ibo = base.ibo if base else ctx.buffer(np.ascontiguousarray(indices, dtype=np.uint32)
+                                                    .tobytes())
         self._vaos: dict = {}
         _made(self)
 
@@ -369,9 +433,10 @@ class Geometry:
             return
         for vao in self._vaos.values():
             vao.release()
-        for buf, _ in self.buffers.values():
-            buf.release()
-        self.ibo.release()
+        for name in self._own:
+            self.buffers[name][0].release()
+        if not self._shares_ibo:
+            self.ibo.release()
         self._vaos, self.buffers = {}, {}
 
 

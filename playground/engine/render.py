@@ -65,16 +65,16 @@ _GPU_MESHES: dict = {}
 
 
 def gpu_geometry(mesh: geometry.Mesh, **extra) -> Geometry:
-    """Upload a mesh; ``extra`` adds per-vertex attributes (e.g. a_texcoord0). Cached when no extras."""
+    """Upload a mesh, once (cached); ``extra`` adds per-vertex attributes (e.g. a_texcoord0): a
+    transient geometry that shares the cached mesh's buffers and uploads only the extras (a
+    mesh attribute of the same name is replaced)."""
+    # keyed by identity; the cache holds the mesh too, so its id cannot be reused by another
+    hit = _GPU_MESHES.get(id(mesh))
+    if hit is None or hit[0] is not mesh:
+        hit = _GPU_MESHES[id(mesh)] = (mesh, Geometry(mesh.attributes(), mesh.faces))
     if not extra:
-        # keyed by identity; the cache holds the mesh too, so its id cannot be reused by another
-        hit = _GPU_MESHES.get(id(mesh))
-        if hit is None or hit[0] is not mesh:
-            hit = _GPU_MESHES[id(mesh)] = (mesh, Geometry(mesh.attributes(), mesh.faces))
         return hit[1]
-    attrs = mesh.attributes()
-    attrs.update(extra)
-    return Geometry(attrs, mesh.faces, transient=True)
+    return Geometry(extra, None, transient=True, base=hit[1])
 
 
 SHADERS = Path(__file__).resolve().parent / "shaders"

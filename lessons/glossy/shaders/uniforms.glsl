@@ -19,25 +19,24 @@ vec2 hammersley(int i, int count) {
 }
 
 // A dual-paraboloid lookup (the envmaps lesson's map): front half r_z >= 0, both halves
-// (s, t) = ½ (r_x, r_y)/(1 + |r_z|) + ½; d need not be unit length.
-vec3 paraboloid_lookup(sampler2D front, sampler2D back, vec3 d, float lod) {
+// (s, t) = ½ (r_x, r_y)/(1 + |r_z|) + ½; d need not be unit length. The map is a texture
+// array (layer 0 the front half, layer 1 the back): one lookup reaches either half, where a
+// branch between two textures would sample both on llvmpipe (it runs both sides, masked).
+vec3 paraboloid_lookup(sampler2DArray halves, vec3 d, float lod) {
     d = normalize(d);
     vec2 st = 0.5 * d.xy / (1.0 + abs(d.z)) + 0.5;
-    // a branch, not ?: — a select would sample both halves for every pixel
-    if (d.z >= 0.0) return textureLod(front, st, lod).rgb;
-    return textureLod(back, st, lod).rgb;
+    return textureLod(halves, vec3(st, d.z >= 0.0 ? 0.0 : 1.0), lod).rgb;
 }
 
 // The source environment prefilter() samples: a dual-paraboloid map, u_source_res² a half,
 // mip-mapped (each level the 2 × 2 mean of the one above; the guard band past the rim repeats
 // what lies behind it, so a lookup near the seam is seamless at every level).
-uniform sampler2D u_source_front, u_source_back;
+uniform sampler2DArray u_source;
 uniform float u_source_res;
-vec3 env_lod(vec3 d, float lod) { return paraboloid_lookup(u_source_front, u_source_back, d, lod); }
+vec3 env_lod(vec3 d, float lod) { return paraboloid_lookup(u_source, d, lod); }
 // One half of the source as an image, (s, t) in [0, 1]² (half_ 0 front, 1 back).
 vec3 source_half(int half_, vec2 st, float lod) {
-    return half_ == 0 ? textureLod(u_source_front, st, lod).rgb
-                      : textureLod(u_source_back, st, lod).rgb;
+    return textureLod(u_source, vec3(st, float(half_)), lod).rgb;
 }
 // The solid angle of one level-0 source texel seen along the unit d: 4 (1 + |d_z|)² / res².
 float source_texel_solid_angle(vec3 d) {
@@ -83,17 +82,11 @@ vec3 glossy_reflection(vec3 d) { return textureLod(u_reflection_cube, d, 0.0).rg
 vec3 glossy_transmission(vec3 d) { return textureLod(u_transmission_cube, d, 0.0).rgb; }
 vec3 diffuse(vec3 n) { return textureLod(u_diffuse_cube, n, 0.0).rgb; }
 #else
-uniform sampler2D u_reflection_front, u_reflection_back;
-uniform sampler2D u_transmission_front, u_transmission_back;
-uniform sampler2D u_diffuse_front, u_diffuse_back;
-vec3 glossy_reflection(vec3 d) {
-    return paraboloid_lookup(u_reflection_front, u_reflection_back, d, 0.0);
-}
-vec3 glossy_transmission(vec3 d) {
-    return paraboloid_lookup(u_transmission_front, u_transmission_back, d, 0.0);
-}
+uniform sampler2DArray u_reflection_map, u_transmission_map, u_diffuse_map;   // halves
+vec3 glossy_reflection(vec3 d) { return paraboloid_lookup(u_reflection_map, d, 0.0); }
+vec3 glossy_transmission(vec3 d) { return paraboloid_lookup(u_transmission_map, d, 0.0); }
 vec3 diffuse(vec3 n) {            // the map of exponent 1: E(n)/π, a white Lambertian surface
-    return paraboloid_lookup(u_diffuse_front, u_diffuse_back, n, 0.0);
+    return paraboloid_lookup(u_diffuse_map, n, 0.0);
 }
 #endif
 #endif
