@@ -108,8 +108,7 @@ def build(scene, ctx):
     try:
         if path == "pixel":
             uniforms = {**s.uniforms(), **material_uniforms(scene, len(table))}
-            pipe = pixel_pipeline(ctx, "pixel_main.frag").specialised(
-                {**s.constants(), "u_variant": uniforms["u_variant"]})
+            pipe = pixel_pipeline(ctx, "pixel_main.frag").specialised(s.constants())
             passes = [Pass(pipe, target, rnd.gpu_geometry(s.mesh), uniforms=uniforms,
                            textures={"u_fresnel": tex, "u_env_radiance": (radiance_tex, cube),
                                      "u_env_irradiance": (irradiance_tex, cube)})]

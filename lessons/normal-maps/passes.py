@@ -167,7 +167,7 @@ def build(scene, ctx):
             uniforms.update(u_uv_scale=drawn_uv_scale(scene), u_object_space=int(object_space),
                             u_output=OUTPUTS.index(scene.render.get("output", "shade")))
             # a transient geometry (the student's tangents): run_passes releases it
-            pipe = PIXEL(student).specialised({k: uniforms[k] for k in ("u_output", "u_object_space")})
+            pipe = PIXEL(student).specialised({"u_output": uniforms["u_output"]})
             passes = [Pass(pipe, target, rnd.gpu_geometry(s.mesh, a_tangent=tangent),
                            uniforms=uniforms,
                            textures={**bound, "u_normal_map": (

@@ -67,8 +67,7 @@ def build(scene, ctx):
             passes = [Pass(VERTEX_PATH, target, rnd.gpu_geometry(s.mesh, a_texcoord0=coords),
                            uniforms=uniforms, textures={"u_table": tex})]
         else:
-            pipe = pixel_pipeline(ctx, "pixel_main.frag").specialised(
-                {**s.constants(), "u_model": uniforms["u_model"]})
+            pipe = pixel_pipeline(ctx, "pixel_main.frag").specialised(s.constants())
             passes = [Pass(pipe, target,
                            rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures={"u_table": tex})]
     except BaseException:
