@@ -396,15 +396,28 @@ def watch_latency(saves: int = 20, lesson_id: str = "phong-table") -> int:
     return 0
 
 
-def check_latency(runs: int = 7, lesson_id: str = "phong-table") -> int:
-    """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images written)."""
+def check_latency(runs: int = 7, lesson_id: str = "phong-table", fresh: bool = False) -> int:
+    """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images written).
+    ``fresh``: every run checks a copy of the solution whose GLSL ends in a comment of its own,
+    so Mesa's shader cache has never seen it (a student's check after an edit)."""
+    import shutil
+    import uuid
     lesson = lessons.get(lesson_id)
     times = []
     with tempfile.TemporaryDirectory() as out:
-        cmd = [sys.executable, "-m", "playground", "check", lesson.id, str(lesson.solution_dir),
-               "-o", out]
-        subprocess.run(cmd, capture_output=True)            # warm the OS file cache once
+        def command():
+            sub = lesson.solution_dir
+            if fresh:
+                sub = Path(out) / f"sub-{uuid.uuid4().hex}"
+                shutil.copytree(lesson.solution_dir, sub)
+                for f in sub.iterdir():
+                    if f.suffix in (".frag", ".glsl", ".vert"):
+                        f.write_text(f.read_text() + f"\n// {sub.name}\n")
+            return [sys.executable, "-m", "playground", "check", lesson.id, str(sub), "-o",
+                    str(Path(out) / "pictures")]
+        subprocess.run(command(), capture_output=True)     # warm the OS file cache once
         for _ in range(runs):
+            cmd = command()
             t = time.perf_counter()
             r = subprocess.run(cmd, capture_output=True, text=True)
             times.append(time.perf_counter() - t)
@@ -414,7 +427,8 @@ def check_latency(runs: int = 7, lesson_id: str = "phong-table") -> int:
                 return 1
     from .engine import gpu
     med = statistics.median(times)
-    print(f"cold `playground check {lesson.id} <solution>` on {gpu.info()['renderer']}: "
+    what = "a freshly edited copy of the solution" if fresh else "<solution>"
+    print(f"cold `playground check {lesson.id} {what}` on {gpu.info()['renderer']}: "
           f"median {med:.3f} s over {runs} runs (min {min(times):.3f}, max {max(times):.3f}); "
           f"target <= 1.0 s: {'met' if med <= 1.0 else 'NOT met'}")
     return 0

@@ -431,7 +431,7 @@ def cmd_bench(a) -> int:
     if a.check_latency:
         from .bench import check_latency
         lessons.get(a.lesson or "phong-table").require_solution("bench --check-latency")
-        return check_latency(a.runs, a.lesson or "phong-table")
+        return check_latency(a.runs, a.lesson or "phong-table", fresh=a.fresh)
     if a.frames:
         from .bench import frames
         return frames(a.size, a.repeats)
@@ -599,6 +599,9 @@ def parser() -> argparse.ArgumentParser:
                    help="median wall time of a cold `playground check LESSON` process "
                    "(default phong-table)")
     s.add_argument("--runs", type=int, default=7)
+    s.add_argument("--fresh", action="store_true",
+                   help="--check-latency: a copy of the solution with GLSL the shader cache has "
+                        "never seen, every run (a check after an edit)")
     s.add_argument("--frames", action="store_true",
                    help="every lesson scene's frame against the floor (rasterising and readback "
                         "alone) and pyrender, side by side")
