@@ -148,9 +148,9 @@ def test_kept_gpu_objects_live_as_long_as_their_pins_and_within_the_bound(monkey
     the bound — no GL object is left behind either way."""
     import gc
     import numpy as np
-    from playground.engine import passes
-    monkeypatch.setattr(passes, "KEPT_GPU", 2)
-    passes._KEPT.clear()
+    from playground.engine import passes, resources
+    monkeypatch.setattr(resources, "KEPT_GPU", 2)
+    resources._KEPT.clear()
     before = passes.live_objects().get("Texture", 0)
     a = np.zeros((2, 2))
     made = []
@@ -164,9 +164,9 @@ def test_kept_gpu_objects_live_as_long_as_their_pins_and_within_the_bound(monkey
     passes.kept("third", make)
     passes.kept("fourth", make)                         # "other" goes: the bound is 2
     assert passes.live_objects().get("Texture", 0) == before + 2 and len(made) == 4
-    for _, (_, value) in list(passes._KEPT.items()):
+    for _, (_, value) in list(resources._KEPT.items()):
         value.release()
-    passes._KEPT.clear()
+    resources._KEPT.clear()
 
 
 SWITCH = Source("switch.frag", """
