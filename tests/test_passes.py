@@ -205,8 +205,18 @@ def test_a_specialised_pipeline_draws_what_its_uniforms_would(ctx):
     assert plain.specialised({"u_which": 1}).specialised({"u_gain": 2.0}).general is plain
 
 
+def test_a_student_declaring_a_specialised_uniform_again_is_told_which_files():
+    """A student's file that declares a uniform the lesson declares (and a scene fixes) gets
+    the shader error a compile would give, naming the files, not an internal error."""
+    mine = Source("lessons/x/starter/mine.frag",
+                  "uniform int u_which;\nvec3 f() { return vec3(0); }")
+    with pytest.raises(ShaderError, match=r"mine\.frag, switch\.frag: uniform u_which is "
+                       r"declared 2 times; remove your declaration"):
+        Pipeline((VERT,), (mine, SWITCH)).specialised({"u_which": 1})
+
+
 @pytest.mark.parametrize("values, says", [
-    ({"u_missing": 1}, "declares uniform u_missing 0 times"),
+    ({"u_missing": 1}, "has no 'uniform TYPE u_missing;'"),
     ({"u_color": (1.0, 2.0)}, "u_color (vec4) cannot be the constant"),
     ({"u_gain": float("nan")}, "u_gain (float) cannot be the constant"),
     ({"u_tex": 0}, "u_tex (sampler2D) cannot be the constant"),

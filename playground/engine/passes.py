@@ -87,10 +87,13 @@ class Pipeline:
         fragment = list(self.fragment)
         for name, value in sorted(values.items()):
             pattern = re.compile(rf"^([ \t]*)uniform\s+(\w+)\s+{re.escape(name)}\s*;", re.M)
-            hits = [i for i, src in enumerate(fragment) if pattern.search(src.text)]
-            if len(hits) != 1:
-                raise ValueError(f"specialised: the fragment stage declares uniform {name} "
-                                 f"{len(hits)} times (once, as 'uniform TYPE {name};', is needed)")
+            hits = [i for i, src in enumerate(fragment) for _ in pattern.finditer(src.text)]
+            if len(hits) > 1:           # a student's file declaring the lesson's uniform again
+                raise ShaderError(f"{', '.join(dict.fromkeys(fragment[i].name for i in hits))}: "
+                                  f"uniform {name} is declared {len(hits)} times; remove your "
+                                  "declaration (the lesson declares it for you)")
+            if not hits:
+                raise ValueError(f"specialised: the fragment stage has no 'uniform TYPE {name};'")
             src = fragment[hits[0]]
             kind = pattern.search(src.text).group(2)
             text = pattern.sub(lambda m: f"{m.group(1)}const {kind} {name} = "
