@@ -1,6 +1,6 @@
 """Where a frame's time goes beyond the floor: ``playground bench --shader-cost``.
 
-Each lesson scene (the solution's tables and maps) is drawn four ways, frame by frame
+Each lesson scene (the solution's tables and maps) is drawn five ways, frame by frame
 interleaved, with the same mesh, camera, target, pass count and readback:
 
 * **floor**: a constant colour (what rasterising and reading back alone cost),
@@ -12,7 +12,7 @@ interleaved, with the same mesh, camera, target, pass count and readback:
 * **uniforms**: the same with the constants its pipelines were specialised with
   (``Pipeline.specialised``) left as uniforms: what the branches on them cost.
 
-Differences between neighbours are the cost of interpolation, of the shader's arithmetic and
+Differences between the first four are the cost of interpolation, of the shader's arithmetic and
 of its texture lookups. The split is an estimate: a constant texel can change which branches a
 shader takes (a normal map's zero fallback, a cube face), and a GPU overlaps these costs where
 llvmpipe adds them.

@@ -160,3 +160,21 @@ def test_the_error_panel_has_a_colour_bar_with_its_scale():
     assert np.allclose(bar[0, 0], colormap(np.ones((1, 1)))[0, 0], atol=1e-3)
     assert bar[:18, 12:].max() > 0.5 and bar[-18:, 12:].max() > 0.5     # both ends labelled
     assert bar[30:70, 12:].max() == 0                                   # nothing between
+
+
+def test_a_references_display_is_encoded_once_and_handed_out_as_a_copy():
+    """compare.display keeps a read-only image's (a loaded reference's) sRGB display for the
+    process: the same values as encoding it afresh, and every caller gets its own writable
+    array, so one caller's change never reaches the next picture."""
+    from playground.checking import compare as cmp
+    ref = np.random.default_rng(3).random((8, 8, 4)).astype(np.float32)
+    ref.setflags(write=False)
+    first = cmp.display(ref)
+    assert id(ref) in cmp._DISPLAYS and first.flags.writeable
+    first[:] = 0.0
+    again = cmp.display(ref)
+    np.testing.assert_array_equal(again, cmp.display(ref.copy()))
+    assert again.max() > 0 and again is not cmp.display(ref)
+    writable = ref.copy()
+    cmp.display(writable)
+    assert id(writable) not in cmp._DISPLAYS          # a student's render is never kept
