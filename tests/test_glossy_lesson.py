@@ -4,8 +4,9 @@ against independent truth: closed forms of the prefiltered map of a linear envir
 furnace for every method, a single bright texel, n → ∞ and n = 0, the seam, the spherical
 harmonics' error and the solution's own error against the brute-force filter.
 
-The submissions live in tests/submissions/glossy/<name>/; each is the reference solution with one
-change.
+The submissions live in tests/submissions/glossy/<name>/; each is a correct solution with one
+change (the reference solution as the README describes it: the density from phong_lobe(), where
+the reference itself saves that pow()).
 """
 from __future__ import annotations
 

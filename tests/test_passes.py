@@ -125,7 +125,8 @@ def test_uniforms_do_not_leak_between_passes(ctx):
 def test_mipmaps_are_box_averages_made_here():
     """Texture(mipmaps=True): every level down to 1 × 1, each the 2 × 2 mean of the one above
     computed in float64 (read back from GL), the last the whole texture's mean; sides that are
-    not powers of two are refused; Sampler("trilinear") samples them."""
+    not powers of two are refused; Sampler("trilinear") samples them. RGB is stored as RGBA
+    with alpha 1 at every level (what GL returns for an RGB texture's alpha)."""
     a = np.random.default_rng(0).uniform(0, 1, (8, 16, 3))
     t = Texture(a, mipmaps=True)
     try:
@@ -133,8 +134,9 @@ def test_mipmaps_are_box_averages_made_here():
         for k in range(1, 5):
             h, w = max(level.shape[0] // 2, 1), max(level.shape[1] // 2, 1)
             level = level.reshape(h, level.shape[0] // h, w, level.shape[1] // w, 3).mean((1, 3))
-            got = np.frombuffer(t.gl.read(level=k), dtype=np.float32).reshape(h, w, 3)
-            assert np.abs(got - level).max() < 1e-6, k
+            got = np.frombuffer(t.gl.read(level=k), dtype=np.float32).reshape(h, w, 4)
+            assert np.abs(got[..., :3] - level).max() < 1e-6, k
+            assert (got[..., 3] == 1.0).all(), k
         assert np.abs(level[0, 0] - a.mean((0, 1))).max() < 1e-6
     finally:
         t.release()

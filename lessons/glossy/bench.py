@@ -1,8 +1,9 @@
 """Lesson glossy, the benchmark (`playground bench glossy`): speed against error of every way to
 prefilter, side by side in one run, against the float64 brute-force filter — for each method and
 exponent at 2 × 128² and 2 × 256² (the source the same size): seconds to prefilter, relative RMS
-and max error; then the per-frame cost of a render from the prefiltered map against filtering
-per pixel at render time.
+and max error, and which methods meet the target (≥ 50× and ≤ 1 % for every n); FIS's error
+floor (the lookups' blur) with and without the sharpened lobe; then the per-frame cost of a
+render from the prefiltered map against filtering per pixel at render time.
 
 The brute force and the pyramid cost the same for every output texel, so they are timed on the
 texels inside the rim — at 2 × 256² on every 16th of them (rows and columns every 4th) — and
@@ -62,15 +63,16 @@ def methods(res: int, quick: bool) -> list[dict]:
         # the whole map (guard band too) costs per texel what the picked texels cost
         brute_s = (time.perf_counter() - t) * pick.size / pick.sum()
         rows.append({"res": res, "n": n, "method": "brute force (float64)", "s": brute_s,
-                     "rms": 0.0, "max": 0.0})
+                     "rms": 0.0, "max": 0.0, "family": "brute force"})
         s, pyr = _best(lambda: pf.pyramid(src, n, axis_dirs=dirs), 1)
         rows.append({"res": res, "n": n, "method": f"pyramid L{pf.pyramid_level(n, res)} "
-                     "(float64)", "s": s * pick.size / pick.sum(), **_errors(pyr, ref)})
+                     "(float64)", "s": s * pick.size / pick.sum(), **_errors(pyr, ref),
+                     "family": "pyramid"})
         if n == 1:
             s, sh = _best(lambda: pf.sh9_diffuse(pf.sh9_coefficients(src),
                                                  pf.output_dirs("paraboloid", res)), 1)
             rows.append({"res": res, "n": n, "method": "9 SH (float64)", "s": s,
-                         **_errors(sh[pick], ref)})
+                         **_errors(sh[pick], ref), "family": "9 SH"})
         for k in SAMPLES[:2] if quick else SAMPLES:
             def gpu():                     # the pass itself, not the cache
                 pipe = passes.prefilter_pipeline(ctx, "paraboloid")
@@ -78,11 +80,49 @@ def methods(res: int, quick: bool) -> list[dict]:
                                               "paraboloid", res, k, res)
             s, m = _best(gpu)
             rows.append({"res": res, "n": n, "method": f"GPU FIS {k}", "s": s,
-                         **_errors(m.astype(np.float64)[pick], ref)})
+                         **_errors(m.astype(np.float64)[pick], ref), "family": f"GPU FIS {k}"})
+        side, k = pf.sized(n, res)
+        s, m = _best(lambda: passes.lobe_sized(ctx, n, res, "soft_sun", res))
+        rows.append({"res": res, "n": n, "method": f"GPU FIS sized (2×{side}², {k} samples"
+                     f"{', cubic' if side < res else ''})", "s": s, "family": "GPU FIS sized",
+                     **_errors(np.asarray(m, dtype=np.float64)[pick], ref)})
     for r in rows:
         r["speedup"] = next(b["s"] for b in rows if b["n"] == r["n"] and
                             b["method"].startswith("brute")) / r["s"]
     return rows
+
+
+def blur_floor(res: int, n: float = 200.0, samples: int = 4096) -> list[dict]:
+    """FIS's error floor for a narrow lobe: with many samples the plain estimate converges to
+    the lobe blurred by the bilinear lookups' tent, not to the brute force; the sharpened lobe
+    (prefilter_main.frag's u_sharpen) converges to it."""
+    lesson = lessons.get("glossy")
+    passes, truth = lesson.module("passes"), lesson.module("truth")
+    ctx = Context(lesson, lesson.solution_dir, StudentRun(), [])
+    x = 2 * (np.arange(res) + 0.5) / res - 1
+    inside = np.broadcast_to(np.hypot(x[None, :], x[:, None]) < 1, (2, res, res))
+    ref = pf.brute_force(truth.source_map("soft_sun", res).astype(np.float64), n,
+                         axis_dirs=pf.output_dirs("paraboloid", res)[inside])
+    out = []
+    for sharpen in (False, True):
+        m = passes._prefilter_pass(passes.prefilter_pipeline(ctx, "paraboloid", sharpen),
+                                   passes._source_bindings("soft_sun", res), n, "paraboloid",
+                                   res, samples, res)
+        out.append({"res": res, "n": n, "samples": samples, "sharpened": sharpen,
+                    **_errors(m.astype(np.float64)[inside], ref)})
+    return out
+
+
+def target_line(rows, res, speedup=50.0, rms=0.01) -> str:
+    """Which methods meet the lesson's speed target at 2 × res²: ≥ ``speedup``× the brute force with at most
+    ``rms`` relative RMS error for every exponent measured (all ≤ 200)."""
+    at = [r for r in rows if r["res"] == res and r["family"] != "brute force"]
+    families = dict.fromkeys(r["family"] for r in at)
+    met = [f for f in families if len({r["n"] for r in at if r["family"] == f}) == len(EXPONENTS)
+           and all(r["speedup"] >= speedup and r["rms"] <= rms for r in at if r["family"] == f)]
+    return (f"target at 2×{res}² (≥ {speedup:g}× the brute force and ≤ {100 * rms:g} % relative "
+            f"RMS for every n of {', '.join(f'{n:g}' for n in EXPONENTS)}): "
+            + (f"met by {', '.join(met)}" if met else "met by no method"))
 
 
 def frame_cost(size: int, repeats: int) -> list[dict]:
@@ -109,6 +149,7 @@ def main(out: Path, quick: bool = False, figures: bool = False) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows = [r for res in ((32, 64) if quick else (128, 256)) for r in methods(res, quick)]
     frames = frame_cost(128 if quick else 512, 3 if quick else 10)
+    floor = blur_floor(64 if quick else 128)
     lines = ["# glossy: prefiltering, speed against error (brute force = float64, every source "
              "texel with its exact solid angle)", ""]
     lines += markdown_table(["map", "n", "method", "seconds", "× faster than brute", "rel. RMS",
@@ -116,6 +157,11 @@ def main(out: Path, quick: bool = False, figures: bool = False) -> int:
                             [[f"2×{r['res']}²", f"{r['n']:g}", r["method"], f"{r['s']:.3g}",
                               f"{r['speedup']:.3g}", f"{100 * r['rms']:.2f} %",
                               f"{100 * r['max']:.2f} %"] for r in rows])
+    lines += ["", target_line(rows, 128 if not quick else 64)]
+    lines += ["", f"FIS's floor at 2×{floor[0]['res']}², n = {floor[0]['n']:g}, "
+              f"{floor[0]['samples']} samples: {100 * floor[0]['rms']:.2f} % relative RMS from the "
+              f"brute force as it is, {100 * floor[1]['rms']:.2f} % with the lobe sharpened for the "
+              "lookups' blur"]
     lines += ["", "per frame (torus_glossy_n50, the glossy reflection):", ""]
     lines += markdown_table(["render", "ms/frame"], [[f["output"], f"{f['ms']:.2f}"]
                                                      for f in frames])
@@ -123,7 +169,7 @@ def main(out: Path, quick: bool = False, figures: bool = False) -> int:
               f"lookup; its image is {100 * frames[1]['differs_from_map']:.2f} % (rel. RMS) from "
               "the map's"]
     (out / "glossy_timing.md").write_text("\n".join(lines) + "\n")
-    (out / "glossy_bench.json").write_text(json.dumps({"prefilter": rows, "frames": frames},
+    (out / "glossy_bench.json").write_text(json.dumps({"prefilter": rows, "frames": frames, "floor": floor},
                                                       indent=1) + "\n")
     big = max(r["res"] for r in rows)
     plot_speed_error([(f"{r['method'].split(' (')[0]} n{r['n']:g}", 1e3 * r["s"], r["rms"])

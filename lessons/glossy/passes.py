@@ -16,6 +16,7 @@ from playground.engine import render as rnd
 from playground.engine import schema
 from playground.engine.passes import CubeTexture, Pass, Pipeline, Sampler, Source, Target, \
     Texture, TextureArray, kept, run
+from playground.optics import prefilter as pf
 
 from .truth import fresnel_table, source_map
 
@@ -93,10 +94,24 @@ def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environmen
         pipe, textures, exponent, kind, res, samples, source_res))
 
 
-def prefilter_pipeline(ctx, kind: str) -> Pipeline:
-    """The prefilter pass's pipeline for an output map kind (a constant of it)."""
+def prefilter_pipeline(ctx, kind: str, sharpen: bool = False) -> Pipeline:
+    """The prefilter pass's pipeline for an output map kind (a constant of it); ``sharpen``
+    makes up for the bilinear lookups' blur (prefilter_main.frag; the benchmark's lobe-sized
+    method), which the scenes' maps do not."""
     return _pipeline(ctx, "prefilter_main.frag", vertex=(rnd.FULLSCREEN_VERT,)).specialised(
-        {"u_out_kind": KIND_ID[kind]})
+        {"u_out_kind": KIND_ID[kind], "u_sharpen": int(sharpen)})
+
+
+def lobe_sized(ctx, exponent, res, environment="soft_sun", source_res=SOURCE_RES) -> np.ndarray:
+    """The fast method that meets the lesson's speed target (``playground bench glossy``): a
+    paraboloid map (2, res, res, 3) filtered by the student's prefilter() at the lobe's size
+    with the samples :func:`prefilter.sized` picks, the lobe sharpened for the lookups' blur,
+    then resampled by cubics (:func:`prefilter.resample`). Not cached: the bench times it."""
+    side, samples = pf.sized(exponent, res)
+    m = _prefilter_pass(prefilter_pipeline(ctx, "paraboloid", sharpen=True),
+                        _source_bindings(environment, source_res), exponent, "paraboloid", side,
+                        samples, source_res)
+    return m if side == res else pf.resample(m, res).astype(np.float32)
 
 
 def _prefilter_pass(pipe, textures, exponent, kind, res, samples, source_res) -> np.ndarray:

@@ -12,9 +12,15 @@ _DTYPES = {"float32": "f4", "float16": "f2", "uint8": "f1"}   # moderngl "f1" = 
 
 
 def _texels(a: np.ndarray, precision: str) -> np.ndarray:
-    """Texel values in the format of ``precision``, contiguous, ready to upload."""
+    """Texel values in the format of ``precision``, contiguous, ready to upload. RGB gets an
+    alpha of 1 — what GL returns for an RGB texture's alpha anyway — because llvmpipe fetches
+    RGB texels (12 bytes in float) slower than RGBA (`playground bench --shader-cost`, the
+    texture lookups' share before and after: README, "Speed"), and many GPUs store them as
+    RGBA regardless."""
     if precision not in _DTYPES:
         raise ValueError(f"precision must be one of {sorted(_DTYPES)}, got {precision!r}")
+    if a.shape[-1] == 3:
+        a = np.concatenate([a, np.ones(a.shape[:-1] + (1,), dtype=a.dtype)], axis=-1)
     if precision == "uint8":
         return np.ascontiguousarray(np.round(np.clip(a, 0.0, 1.0) * 255.0).astype(np.uint8))
     return np.ascontiguousarray(a, dtype=np.float16 if precision == "float16" else np.float32)
@@ -41,7 +47,7 @@ class Texture:
         data = _texels(a[::-1], precision)
         self.shape, self.precision = a.shape, precision
         self.nbytes = data.nbytes
-        self.gl = gpu.context().texture((a.shape[1], a.shape[0]), a.shape[2], data.tobytes(),
+        self.gl = gpu.context().texture((a.shape[1], a.shape[0]), data.shape[2], data.tobytes(),
                                         dtype=_DTYPES[precision])
         _made(self)
         if mipmaps:
@@ -114,7 +120,7 @@ class TextureArray:
                              f"{w} × {h}")
         data = _texels(a[:, ::-1], precision)
         self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes
-        self.gl = gpu.context().texture_array((w, h, a.shape[0]), a.shape[3], data.tobytes(),
+        self.gl = gpu.context().texture_array((w, h, a.shape[0]), data.shape[3], data.tobytes(),
                                               dtype=_DTYPES[precision])
         _made(self)
         if mipmaps:
@@ -137,8 +143,8 @@ class CubeTexture:
             raise ValueError(f"cube faces must be (6, res, res[, 1..4]), got shape {np.shape(faces)}")
         data = _texels(a, precision)
         self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes
-        self.gl = gpu.context().texture_cube((a.shape[2], a.shape[1]), a.shape[3], data.tobytes(),
-                                             dtype=_DTYPES[precision])
+        self.gl = gpu.context().texture_cube((a.shape[2], a.shape[1]), data.shape[3],
+                                             data.tobytes(), dtype=_DTYPES[precision])
         _made(self)
 
     def release(self):

@@ -175,6 +175,57 @@ def pyramid(radiance, exponent, out_kind="paraboloid", out_res=None, level=None,
     return _sum_over(coarse, exponent, axis_dirs)
 
 
+# ---- a wide lobe at few texels ------------------------------------------------------------------
+def output_res(exponent, res, texels_per_width=2.25, step=8) -> int:
+    """The smallest side, a multiple of ``step`` (at least 16, at most ``res``), whose texels
+    (4/side radians at a paraboloid's centre) are at most 1/``texels_per_width`` of the lobe's
+    rms angle: the map of a wide lobe varies slowly enough to be filtered at a few texels and
+    resampled (:func:`resample`), whose error falls as the fourth power of the texel; at 2.25
+    texels a width it stays well under the 1 % of the lesson's target (``playground bench
+    glossy``'s sized rows measure the whole method)."""
+    side = int(np.ceil(4.0 * texels_per_width / lobe_width(exponent) / step)) * step
+    return int(min(res, max(16, side)))
+
+
+def sized(exponent, res, samples=256, most=1024) -> tuple[int, int]:
+    """(output side, sample count) of filtered importance sampling at the lobe's size: the side
+    :func:`output_res`, and ``samples`` (what a full-size map takes) times the side's reduction,
+    rounded down to a power of two (the Hammersley set is then a (0, m, 2)-net), at most
+    ``most``: a coarser texel spends part of what it saves on a less noisy estimate."""
+    side = output_res(exponent, res)
+    k = samples * res / side
+    return side, int(min(most, 1 << int(np.floor(np.log2(k)))))
+
+
+def _cubic_weights(src, dst) -> np.ndarray:
+    """(dst, src) Catmull–Rom weights from a grid of ``src`` texel centres to one of ``dst`` on
+    the same interval, the edge texels repeated past the edge."""
+    x = (np.arange(dst) + 0.5) * src / dst - 0.5
+    i = np.floor(x).astype(int)
+    f = (x - i)[:, None]
+    w = np.hstack([((-0.5 * f + 1) * f - 0.5) * f, (1.5 * f - 2.5) * f * f + 1,
+                   ((-1.5 * f + 2) * f + 0.5) * f, (0.5 * f - 0.5) * f * f])
+    m = np.zeros((dst, src))
+    cols = np.clip(i[:, None] + np.arange(-1, 3), 0, src - 1)
+    np.add.at(m, (np.repeat(np.arange(dst), 4), cols.ravel()), w.ravel())
+    return m
+
+
+def resample(halves, res) -> np.ndarray:
+    """A paraboloid map (2, r, r, C), guard band included, at another side ``res``: each half
+    interpolated on its texel grid by Catmull–Rom cubics (separable; exact for a constant and,
+    away from the edges, for quadratics of the texel coordinates), negatives from the
+    cubics' overshoot clipped to 0. The guard band makes each half's grid continuous across its
+    rim. For a prefiltered map, smooth on the scale of its lobe: the error falls as the fourth
+    power of the texel over the lobe's width (``playground bench glossy`` measures it)."""
+    a = np.asarray(halves, dtype=np.float64)
+    if a.ndim != 4 or a.shape[0] != 2 or a.shape[1] != a.shape[2]:
+        raise ValueError(f"resample: a paraboloid map is (2, res, res, C), got shape {a.shape}")
+    m = _cubic_weights(a.shape[1], int(res))
+    rows_cols = m @ np.moveaxis(a, -1, 1) @ m.T          # (2, C, res, res): rows, then columns
+    return np.maximum(np.moveaxis(rows_cols, 1, -1), 0.0)
+
+
 def _sum_over(texels, exponent, axis_dirs, lobe=None) -> np.ndarray:
     """Σ L_t lobe(ω_t·r) Ω_t / Σ lobe Ω_t over ``texels`` = (dirs, solid angles, radiance)."""
     dirs, omega, L = texels

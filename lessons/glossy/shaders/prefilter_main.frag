@@ -5,7 +5,16 @@
 uniform int u_out_kind;         // 0 paraboloid (with its guard band past the rim), 1 cube
 uniform int u_out_res;
 uniform float u_exponent;
+// 1: hand prefilter() the sharper exponent whose lobe, blurred by the bilinear lookups (a tent
+// of one source texel: variance h²/6 an axis, h² the texel's solid angle), has the variance of
+// the lobe asked for (1/n an axis) — the benchmark's lobe-sized method; the scenes leave it 0
+uniform int u_sharpen;
 out vec4 frag_color;
+
+// A paraboloid texel whose centre lies over three texels past the rim is never reached by a
+// lookup (bilinear reads one texel about the point, the cubic resampling of a coarse map two):
+// it is left 0, not filtered — a seventh of the map's fragments at 128² (the guard band kept)
+const float BAND_TEXELS = 3.0;
 
 vec3 texel_dir(int image, vec2 st) {
     vec2 xy = 2.0 * st - 1.0;
@@ -27,6 +36,11 @@ void main() {
     // playground stores it; a cube face's rows (row i at t = (i + ½)/res) are the read-back ones
     // in reverse
     vec2 st = (vec2(p.x - image * u_out_res, p.y) + 0.5) / float(u_out_res);
-    vec3 c = prefilter(texel_dir(image, st), u_exponent);
+    if (u_out_kind == 0 && length(2.0 * st - 1.0) > 1.0 + 2.0 * BAND_TEXELS / float(u_out_res))
+        discard;                          // the pass clears its target to 0
+    vec3 r = texel_dir(image, st);
+    float n = u_exponent;
+    if (u_sharpen == 1) n /= max(1.0 - n * source_texel_solid_angle(r) / 6.0, 1e-3);
+    vec3 c = prefilter(r, n);
     frag_color = vec4(c, 1.0);
 }

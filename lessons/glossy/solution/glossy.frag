@@ -32,9 +32,12 @@ vec3 prefilter(vec3 r, float n) {
     vec3 u = normalize(cross(a, w)), v = cross(w, u);
     vec3 sum = vec3(0.0);
     for (int i = 0; i < u_samples; ++i) {
-        vec3 l = sample_lobe(hammersley(i, u_samples), n);
-        vec3 d = normalize(l.x * u + l.y * v + l.z * w);
-        float lod = sample_lod(phong_lobe(l.z, n), u_samples, source_texel_solid_angle(d));
+        vec2 h = hammersley(i, u_samples);
+        vec3 l = sample_lobe(h, n);
+        vec3 d = l.x * u + l.y * v + l.z * w;                // unit: u, v, w are orthonormal
+        // phong_lobe(l.z, n) without its pow(): cos θ^(n+1) = h.x, so cos θ^n = h.x / cos θ
+        float pdf = (n + 1.0) / (2.0 * PI) * h.x / l.z;
+        float lod = sample_lod(pdf, u_samples, source_texel_solid_angle(d));
         sum += env_lod(d, lod);
     }
     return sum / float(u_samples);
