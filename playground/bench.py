@@ -66,10 +66,12 @@ def markdown_table(header, rows) -> list[str]:
 
 
 def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7,
-                     error: str = "mean relative error", x: str = "ms per frame") -> None:
+                     error: str = "mean relative error", x: str = "ms per frame",
+                     log_x: bool = False) -> None:
     """A lesson's speed against error as a scatter plot: ``points`` of (label, ms per frame,
     error — by default the mean relative error), the error on a log axis with errors below ``floor`` on it, and the
-    Pareto front (no other point is both faster and more accurate) as a step line."""
+    Pareto front (no other point is both faster and more accurate) as a step line; ``log_x``
+    for times spanning orders of magnitude."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -87,6 +89,8 @@ def plot_speed_error(points, path: Path, title: str, floor: float = 1e-7,
         ax.step(*zip(*front), where="post", color="0.5", lw=1, zorder=0, label="Pareto front")
         ax.legend(fontsize=7, loc="upper right")
     ax.set_yscale("log")
+    if log_x:
+        ax.set_xscale("log")
     ax.set_xlabel(x)
     ax.set_ylabel(f"{error} (floor {floor:g})")
     ax.set_title(title, fontsize=10)

@@ -1,4 +1,4 @@
-"""The glossy lesson's fast method at the lobe's size (``passes.lobe_sized``, the one that meets
+"""The glossy lesson's fast method at the lobe's size (``bench.lobe_sized``, the one that meets
 the speed target of ``playground bench glossy``) and its parts: the side and sample rule, the
 cubic resampling, the lobe sharpened for the bilinear lookups' blur, the texels past the guard
 band left unfiltered. Against closed forms and the float64 brute force."""
@@ -59,10 +59,9 @@ def test_the_lobe_sized_rule(res):
 
 def test_lobe_sized_white_furnace():
     """A constant environment stays constant through the sharpened lobe and the resampling."""
-    passes = LESSON.module("passes")
-    passes.set_source("constant", np.full((2, 64, 64, 3), 0.8))
+    LESSON.module("passes").set_source("constant", np.full((2, 64, 64, 3), 0.8))
     for n in (1.0, 50.0):
-        m = passes.lobe_sized(_solution(), n, 64, "constant", 64)
+        m = LESSON.module("bench").lobe_sized(_solution(), n, 64, "constant", 64)
         assert m.shape == (2, 64, 64, 3)
         x, y = _texel_xy(64)
         inside = np.hypot(x, y) < 1
@@ -74,14 +73,13 @@ def test_lobe_sized_against_the_brute_force(n):
     """The method the bench times, at 2 × 128² from the scenes' source: within 1 % relative RMS
     of the float64 brute force (measured 0.38 % and 0.75 %) on every 4th row and column inside
     the rim, finite and non-negative everywhere."""
-    passes, truth = LESSON.module("passes"), LESSON.module("truth")
-    m = passes.lobe_sized(_solution(), n, 128, "soft_sun", 128)
+    m = LESSON.module("bench").lobe_sized(_solution(), n, 128, "soft_sun", 128)
     assert np.isfinite(m).all() and m.min() >= 0
     x, y = _texel_xy(128)
     pick = np.zeros((2, 128, 128), bool)
     pick[:, ::4, ::4] = (np.hypot(x, y) < 1)[::4, ::4]
-    ref = pf.brute_force(truth.source_map("soft_sun", 128).astype(np.float64), n,
-                         axis_dirs=pf.output_dirs("paraboloid", 128)[pick])
+    src = LESSON.module("truth").source_map("soft_sun", 128).astype(np.float64)
+    ref = pf.brute_force(src, n, axis_dirs=pf.output_dirs("paraboloid", 128)[pick])
     d = m[pick] - ref
     assert np.sqrt(np.mean(d ** 2) / np.mean(ref ** 2)) < 0.01
 

@@ -45,6 +45,20 @@ def _errors(got, ref) -> dict:
             "max": float(np.abs(d).max() / np.abs(ref).max())}
 
 
+def lobe_sized(ctx, exponent, res, environment="soft_sun", source_res=128) -> np.ndarray:
+    """The fast method that meets the lesson's speed target (``playground bench glossy``): a
+    paraboloid map (2, res, res, 3) filtered by the student's prefilter() at the lobe's size
+    with the samples :func:`prefilter.sized` picks, the lobe sharpened for the lookups' blur,
+    then resampled by cubics (:func:`prefilter.resample`). Not cached: the bench times it.
+    Here, not in passes.py: the student pack, which holds passes.py, leaves prefilter out."""
+    passes = lessons.get("glossy").module("passes")
+    side, samples = pf.sized(exponent, res)
+    m = passes._prefilter_pass(passes.prefilter_pipeline(ctx, "paraboloid", sharpen=True),
+                               passes._source_bindings(environment, source_res), exponent,
+                               "paraboloid", side, samples, source_res)
+    return m if side == res else pf.resample(m, res).astype(np.float32)
+
+
 def methods(res: int, quick: bool) -> list[dict]:
     lesson = lessons.get("glossy")
     passes, truth = lesson.module("passes"), lesson.module("truth")
@@ -82,7 +96,7 @@ def methods(res: int, quick: bool) -> list[dict]:
             rows.append({"res": res, "n": n, "method": f"GPU FIS {k}", "s": s,
                          **_errors(m.astype(np.float64)[pick], ref), "family": f"GPU FIS {k}"})
         side, k = pf.sized(n, res)
-        s, m = _best(lambda: passes.lobe_sized(ctx, n, res, "soft_sun", res))
+        s, m = _best(lambda: lobe_sized(ctx, n, res, "soft_sun", res))
         rows.append({"res": res, "n": n, "method": f"GPU FIS sized (2×{side}², {k} samples"
                      f"{', cubic' if side < res else ''})", "s": s, "family": "GPU FIS sized",
                      **_errors(np.asarray(m, dtype=np.float64)[pick], ref)})
@@ -171,12 +185,12 @@ def main(out: Path, quick: bool = False, figures: bool = False) -> int:
     (out / "glossy_timing.md").write_text("\n".join(lines) + "\n")
     (out / "glossy_bench.json").write_text(json.dumps({"prefilter": rows, "frames": frames, "floor": floor},
                                                       indent=1) + "\n")
-    big = max(r["res"] for r in rows)
+    at = min(r["res"] for r in rows)              # the size the target is stated at
     plot_speed_error([(f"{r['method'].split(' (')[0]} n{r['n']:g}", 1e3 * r["s"], r["rms"])
-                      for r in rows if r["res"] == big and not r["method"].startswith("brute")],
+                      for r in rows if r["res"] == at and r["family"] != "brute force"],
                      out / "glossy_speed_error.png",
-                     f"prefiltering 2×{big}², error against the brute force", floor=1e-5,
-                     error="relative RMS error", x="ms to prefilter the map")
+                     f"prefiltering 2×{at}², error against the brute force", floor=1e-3,
+                     error="relative RMS error", x="ms to prefilter the map (log)", log_x=True)
     print((out / "glossy_timing.md").read_text())
     if figures:
         (HERE / "figures").mkdir(exist_ok=True)

@@ -16,7 +16,6 @@ from playground.engine import render as rnd
 from playground.engine import schema
 from playground.engine.passes import CubeTexture, Pass, Pipeline, Sampler, Source, Target, \
     Texture, TextureArray, kept, run
-from playground.optics import prefilter as pf
 
 from .truth import fresnel_table, source_map
 
@@ -100,18 +99,6 @@ def prefilter_pipeline(ctx, kind: str, sharpen: bool = False) -> Pipeline:
     method), which the scenes' maps do not."""
     return _pipeline(ctx, "prefilter_main.frag", vertex=(rnd.FULLSCREEN_VERT,)).specialised(
         {"u_out_kind": KIND_ID[kind], "u_sharpen": int(sharpen)})
-
-
-def lobe_sized(ctx, exponent, res, environment="soft_sun", source_res=SOURCE_RES) -> np.ndarray:
-    """The fast method that meets the lesson's speed target (``playground bench glossy``): a
-    paraboloid map (2, res, res, 3) filtered by the student's prefilter() at the lobe's size
-    with the samples :func:`prefilter.sized` picks, the lobe sharpened for the lookups' blur,
-    then resampled by cubics (:func:`prefilter.resample`). Not cached: the bench times it."""
-    side, samples = pf.sized(exponent, res)
-    m = _prefilter_pass(prefilter_pipeline(ctx, "paraboloid", sharpen=True),
-                        _source_bindings(environment, source_res), exponent, "paraboloid", side,
-                        samples, source_res)
-    return m if side == res else pf.resample(m, res).astype(np.float32)
 
 
 def _prefilter_pass(pipe, textures, exponent, kind, res, samples, source_res) -> np.ndarray:
