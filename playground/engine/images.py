@@ -5,6 +5,8 @@ sRGB appears only at the edge: 8-bit files are encoded on write and decoded on r
 """
 from __future__ import annotations
 
+import ctypes
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -184,7 +186,11 @@ def show_in_terminal(image, columns: int | None = None) -> None:
     if out is None:
         raise ImageError("terminal preview unavailable "
                          f"({oiio.geterror().strip() or 'no term output in this OpenImageIO'})")
+    sys.stdout.flush()                    # what Python printed first comes first
     if not out.open("out.term", spec):
         raise ImageError(f"terminal preview unavailable ({out.geterror().strip() or 'refused'})")
     out.write_image(data)
     out.close()
+    # OpenImageIO writes through C++'s std::cout, which shares C's stdout buffer: flush it now,
+    # or a piped preview comes out whenever the buffer fills — late, or cut off at exit
+    ctypes.CDLL(None).fflush(None)
