@@ -207,6 +207,25 @@ def test_a_specialised_pipeline_draws_what_its_uniforms_would(ctx):
     assert plain.specialised({"u_which": 1}).specialised({"u_gain": 2.0}).general is plain
 
 
+def test_specialised_is_memoised_by_sources_and_values():
+    """render() asks for its specialised pipelines on every call: an equal pipeline (the same
+    texts, read again) with equal values gets the same object back; other values or another
+    text a pipeline of their own; an error is raised again, not remembered."""
+    plain = Pipeline((VERT,), (SWITCH,))
+    again = Pipeline((VERT,), (Source(SWITCH.name, "".join(SWITCH.text)),))
+    a = plain.specialised({"u_which": 1, "u_gain": 2.0})
+    assert again.specialised({"u_gain": 2.0, "u_which": 1}) is a
+    assert plain.specialised({"u_which": 2, "u_gain": 2.0}) is not a
+    edited = Pipeline((VERT,), (Source(SWITCH.name, SWITCH.text + "\n// edited"),))
+    assert edited.specialised({"u_which": 1, "u_gain": 2.0}).fragment[0].text.endswith("edited")
+    assert plain.specialised({"u_which": 1, "u_gain": 2}) is not a          # an int, not 2.0
+    assert plain.specialised({"u_which": 1, "u_color": [0.1, 0.2, 0.3, 1.0]}).fragment[0].text \
+        == plain.specialised({"u_which": 1, "u_color": (0.1, 0.2, 0.3, 1.0)}).fragment[0].text
+    for _ in range(2):
+        with pytest.raises(ValueError, match="no 'uniform TYPE u_missing;'"):
+            plain.specialised({"u_missing": 1})
+
+
 def test_a_student_declaring_a_specialised_uniform_again_is_told_which_files():
     """A student's file that declares a uniform the lesson declares (and a scene fixes) gets
     the shader error a compile would give, naming the files, not an internal error."""

@@ -155,6 +155,8 @@ def test_a_changed_signature_is_named_not_a_compile_error_elsewhere(tmp_path):
     from the one check every lesson's GLSL goes through (Context.glsl_with)."""
     from lesson_helpers import copy_solution, edit, messages, run_check
     folder = copy_solution(LESSON, tmp_path)
+    from playground.checking import checker
+    assert checker.check(LESSON, folder, None, with_flip=False).passed   # complete, then edited
     edit(folder / "refraction.frag", "float fresnel(float c, float eta)", "float fresnel(float c)")
     msg = messages(run_check(LESSON, folder), "refract")
     assert "must define `float fresnel(float c, float eta)`" in msg

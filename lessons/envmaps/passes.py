@@ -15,7 +15,7 @@ from playground.engine import camera as cam
 from playground.engine import render as rnd
 from playground.engine import schema
 from playground.engine.passes import (Blend, CubeTexture, Pass, Pipeline, Sampler, Source, Target,
-                                      Texture, run)
+                                      Texture, kept, run)
 
 from .calls import BUILDER, KIND_ID, env_function, eye_to_world, map_key, map_spec, probe_inputs
 from .truth import truth
@@ -143,11 +143,18 @@ def build(scene, ctx):
     s = rnd.setup(scene)
     spec = map_spec(scene)
     kind, path = spec["kind"], scene.render.get("path", "pixel")
-    m = student_map(ctx, scene)
     world_to_map = eye_to_world(scene).T
     sampler = Sampler("linear", seamless=bool(spec["seamless"]))
-    alpha = disk_alpha(int(spec["res"]), int(spec["samples"])) if path == "vertex" else None
-    tex = _textures(kind, m, spec, alpha)
+
+    def make():                            # the textures, then their names (a plain value)
+        alpha = disk_alpha(int(spec["res"]), int(spec["samples"])) if path == "vertex" else None
+        t = _textures(kind, student_map(ctx, scene), spec, alpha)
+        return (*t.values(), tuple(t))
+    # the student's map, validated and uploaded once while its array lives: a re-render draws
+    raw = ctx.output(map_key(scene), f"maps.{BUILDER[kind]}")
+    *texs, names = kept(("envmaps-map", kind, spec["precision"], path == "vertex",
+                         int(spec["res"]), int(spec["samples"])), make, pins=(raw,))
+    tex = dict(zip(names, texs))
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
     base = s.uniforms()
     geo = rnd.gpu_geometry(s.mesh)
@@ -176,8 +183,7 @@ def build(scene, ctx):
                                      "u_texture_matrix": tm},
                            textures={"u_unit0": (next(iter(tex.values())), sampler)})]
     else:
-        for t in [target, *tex.values()]:
-            t.release()
+        target.release()
         raise StudentError(f"{scene.path or scene.name}: [render] path must be 'pixel' or "
                            f"'vertex', got {path!r}")
     ctx.stats[scene.name] = {"map": kind, "path": path, "passes": len(passes),
@@ -185,7 +191,7 @@ def build(scene, ctx):
                              "texels": int(sum(np.prod(t.shape[:-1])
                                                for t in tex.values())),
                              "map_bytes": int(sum(t.nbytes for t in tex.values()))}
-    return passes, target, [target, *tex.values()]
+    return passes, target, [target]
 
 
 def render(scene, ctx) -> np.ndarray:

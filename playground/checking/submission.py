@@ -15,6 +15,8 @@ from ..engine.passes import ShaderError, Source
 from . import sandbox
 from .answers import AnswerMissing
 
+_SIGNED: set = set()             # (GLSL text, signatures) that glsl_with() found complete
+
 
 class StudentError(ValueError):
     """Something the student must fix; the message is shown as is."""
@@ -126,6 +128,9 @@ class Context:
         signature would otherwise fail to compile in the lesson's own GLSL that calls it, with
         an error pointing at a file the student never saw."""
         src = self.glsl(name)
+        key = (src.text, tuple(signatures.items()))
+        if key in _SIGNED:               # render() asks on every call; the text decides
+            return src
         code = re.sub(r"//[^\n]*|/\*.*?\*/", " ", src.text, flags=re.S)
         for fn, (ret, args) in signatures.items():
             params = r"\s*,\s*".join(rf"(?:in\s+)?{a.split()[0]}\s+\w+" for a in args.split(","))
@@ -135,6 +140,9 @@ class Context:
                     "it is not there"
                 raise StudentError(f"{name} must define `{ret} {fn}({args})` as in the starter "
                                    f"file; {yours}.")
+        if len(_SIGNED) >= 64:
+            _SIGNED.clear()
+        _SIGNED.add(key)
         return src
 
     def numeric(self, arr, what: str, ndim: int, length: int | None = None,

@@ -83,7 +83,21 @@ class Pipeline:
         ``const TYPE NAME = value;``, so the compiler folds the branches it decides. For the
         uniforms a scene or a debug view fixes (``SceneSetup.constants()``, an output switch):
         llvmpipe runs both sides of a branch on a uniform, masked (``playground bench
-        --shader-cost``). One program per distinct set of values; probes keep the uniforms."""
+        --shader-cost``). One program per distinct set of values; probes keep the uniforms.
+        Memoised: a lesson's ``render()`` asks again on every call."""
+        # the value's type is part of the key: 1, 1.0 and True hash alike, not as constants
+        key = (self, tuple(sorted((k, type(v).__name__, v) for k, v in values.items())))
+        try:
+            hit = _SPECIALISED.get(key)
+        except TypeError:               # a list or an array: made each time, not remembered
+            return self._specialise(values)
+        if hit is None:
+            if len(_SPECIALISED) >= 64:
+                _SPECIALISED.clear()
+            hit = _SPECIALISED[key] = self._specialise(values)
+        return hit
+
+    def _specialise(self, values: dict) -> "Pipeline":
         fragment = list(self.fragment)
         for name, value in sorted(values.items()):
             pattern = re.compile(rf"^([ \t]*)uniform\s+(\w+)\s+{re.escape(name)}\s*;", re.M)
@@ -100,6 +114,8 @@ class Pipeline:
                                f"{_literal(kind, value, name)};", src.text, count=1)
             fragment[hits[0]] = Source(src.name, text)
         return Pipeline(self.vertex, tuple(fragment), self.general or self)
+
+_SPECIALISED: dict = {}           # (pipeline, values) -> the specialised pipeline
 
 # Source i's lines are numbered from i·LINE_STRIDE + 1. Drivers disagree on source-string numbers
 # (Mesa reports most semantic errors as string 0) but not on line numbers, so the line alone says
