@@ -400,41 +400,63 @@ def watch_latency(saves: int = 20, lesson_id: str = "phong-table") -> int:
     return 0
 
 
-def check_latency(runs: int = 7, lesson_id: str = "phong-table", fresh: bool = False) -> int:
-    """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images written).
-    ``fresh``: every run checks a copy of the solution whose GLSL ends in a comment of its own,
-    so Mesa's shader cache has never seen it (a student's check after an edit)."""
+CHECK_TARGET_S = 0.5               # issue 17: a cold check's median, every lesson
+
+
+def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
+                  against: Path | None = None) -> int:
+    """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images
+    written), for each lesson (default: all). ``fresh``: every run checks a copy of the solution
+    whose GLSL ends in a comment of its own, so Mesa's shader cache has never seen it (a
+    student's check after an edit). ``against``: another checkout of the playground (an older
+    commit, say) checked the same way, run for run alternating with this one, with the ratio."""
     import shutil
     import uuid
-    lesson = lessons.get(lesson_id)
-    times = []
+    sides = [("this", lessons.REPO)] + ([("against", Path(against).resolve())] if against else [])
+    ids = list(lesson_ids or [l.id for l in lessons.all_lessons()])
+    rows, ok = [], True
     with tempfile.TemporaryDirectory() as out:
-        def command():
-            sub = lesson.solution_dir
+        def command(root: Path, lesson_id: str):
+            sub = root / "lessons" / lesson_id / "solution"
             if fresh:
-                sub = Path(out) / f"sub-{uuid.uuid4().hex}"
-                shutil.copytree(lesson.solution_dir, sub)
-                for f in sub.iterdir():
+                copy = Path(out) / f"sub-{uuid.uuid4().hex}"
+                shutil.copytree(sub, copy)
+                for f in copy.iterdir():
                     if f.suffix in (".frag", ".glsl", ".vert"):
-                        f.write_text(f.read_text() + f"\n// {sub.name}\n")
-            return [sys.executable, "-m", "playground", "check", lesson.id, str(sub), "-o",
+                        f.write_text(f.read_text() + f"\n// {copy.name}\n")
+                sub = copy
+            # `python -m` puts the working folder first on sys.path: each side runs its own code
+            return [sys.executable, "-m", "playground", "check", lesson_id, str(sub), "-o",
                     str(Path(out) / "pictures")]
-        subprocess.run(command(), capture_output=True)     # warm the OS file cache once
-        for _ in range(runs):
-            cmd = command()
-            t = time.perf_counter()
-            r = subprocess.run(cmd, capture_output=True, text=True)
-            times.append(time.perf_counter() - t)
-            if r.returncode != 0:
-                print(r.stdout + r.stderr)
-                print("bench: the solution did not pass; timing is meaningless")
-                return 1
+        for lesson_id in ids:
+            times: dict = {name: [] for name, _ in sides}
+            for name, root in sides:     # warms the OS file cache and each side's truth cache
+                subprocess.run(command(root, lesson_id), capture_output=True, cwd=root)
+            for _ in range(runs):
+                for name, root in sides:
+                    cmd = command(root, lesson_id)
+                    t = time.perf_counter()
+                    r = subprocess.run(cmd, capture_output=True, text=True, cwd=root)
+                    times[name].append(time.perf_counter() - t)
+                    if r.returncode != 0:
+                        print(r.stdout + r.stderr)
+                        print(f"bench: {lesson_id}'s solution did not pass in {root}; timing "
+                              "is meaningless")
+                        return 1
+            med = statistics.median(times["this"])
+            ok &= med <= CHECK_TARGET_S
+            row = f"{lesson_id:18} {med:6.3f} s (min {min(times['this']):.3f}, max " \
+                  f"{max(times['this']):.3f})"
+            if against:
+                other = statistics.median(times["against"])
+                row += f"   against {other:6.3f} s: {med / other:.2f}×"
+            rows.append(row)
+            print(row, flush=True)
     from .engine import gpu
-    med = statistics.median(times)
     what = "a freshly edited copy of the solution" if fresh else "<solution>"
-    print(f"cold `playground check {lesson.id} {what}` on {gpu.info()['renderer']}: "
-          f"median {med:.3f} s over {runs} runs (min {min(times):.3f}, max {max(times):.3f}); "
-          f"target <= 1.0 s: {'met' if med <= 1.0 else 'NOT met'}")
+    print(f"cold `playground check LESSON {what}` on {gpu.info()['renderer']}, medians of {runs} "
+          f"runs{', alternating with ' + str(against) if against else ''}; target <= "
+          f"{CHECK_TARGET_S:g} s for every lesson: {'met' if ok else 'NOT met'}")
     return 0
 
 

@@ -430,8 +430,13 @@ def cmd_doctor(a) -> int:
 def cmd_bench(a) -> int:
     if a.check_latency:
         from .bench import check_latency
-        lessons.get(a.lesson or "phong-table").require_solution("bench --check-latency")
-        return check_latency(a.runs, a.lesson or "phong-table", fresh=a.fresh)
+        chosen = [lessons.get(a.lesson)] if a.lesson else lessons.all_lessons()
+        for lesson in chosen:
+            lesson.require_solution("bench --check-latency")
+        if a.against and not (Path(a.against) / "playground" / "cli.py").is_file():
+            raise UsageError(f"--against {a.against}: not a checkout of the playground (no "
+                             "playground/cli.py in it); make one with `git worktree add DIR REV`.")
+        return check_latency(a.runs, [l.id for l in chosen], fresh=a.fresh, against=a.against)
     if a.frames:
         from .bench import frames
         return frames(a.size, a.repeats)
@@ -597,7 +602,10 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("lesson", nargs="?", help="run the lesson's own benchmark (its bench.py)")
     s.add_argument("--check-latency", action="store_true",
                    help="median wall time of a cold `playground check LESSON` process "
-                   "(default phong-table)")
+                   "(default: every lesson)")
+    s.add_argument("--against", metavar="CHECKOUT",
+                   help="--check-latency: also time this other checkout (e.g. `git worktree add "
+                        "/tmp/base HEAD~1`), run for run alternating, with the ratio")
     s.add_argument("--runs", type=int, default=7)
     s.add_argument("--fresh", action="store_true",
                    help="--check-latency: a copy of the solution with GLSL the shader cache has "

@@ -122,6 +122,19 @@ def test_uniforms_do_not_leak_between_passes(ctx):
     assert t.read()[2, 2, 0] == 0.0
 
 
+def _tex_level(t, k, h, w) -> np.ndarray:
+    """Mip level k of a 2D texture as GL holds it (glGetTexImage: moderngl reads only levels
+    its own build_mipmaps made)."""
+    import ctypes
+    from playground.engine import gpu
+    out = np.empty((h, w, 4), np.float32)
+    t.gl.use(location=gpu.context().default_texture_unit)
+    gpu.gl_function("glPixelStorei", ctypes.c_uint, ctypes.c_int)(0x0D05, 1)   # PACK_ALIGNMENT
+    gpu.gl_function("glGetTexImage", ctypes.c_uint, ctypes.c_int, ctypes.c_uint, ctypes.c_uint,
+                    ctypes.c_void_p)(0x0DE1, k, 0x1908, 0x1406, out.ctypes.data)  # RGBA, FLOAT
+    return out
+
+
 def test_mipmaps_are_box_averages_made_here():
     """Texture(mipmaps=True): every level down to 1 × 1, each the 2 × 2 mean of the one above
     computed in float64 (read back from GL), the last the whole texture's mean; sides that are
@@ -134,7 +147,7 @@ def test_mipmaps_are_box_averages_made_here():
         for k in range(1, 5):
             h, w = max(level.shape[0] // 2, 1), max(level.shape[1] // 2, 1)
             level = level.reshape(h, level.shape[0] // h, w, level.shape[1] // w, 3).mean((1, 3))
-            got = np.frombuffer(t.gl.read(level=k), dtype=np.float32).reshape(h, w, 4)
+            got = _tex_level(t, k, h, w)
             assert np.abs(got[..., :3] - level).max() < 1e-6, k
             assert (got[..., 3] == 1.0).all(), k
         assert np.abs(level[0, 0] - a.mean((0, 1))).max() < 1e-6

@@ -8,6 +8,8 @@ otherwise the check gives the numbers and the inputs that produced them.
 """
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from playground.checking.answers import recorded
@@ -241,6 +243,11 @@ def environment_cubes(res, irradiance_res):
     """The scenes' environment (``environment.soft_sun_environment``) as a cube map (res², 2 × 2
     sub-samples per texel, float32) and its irradiance over π (irradiance_res²,
     ``mapbuild.irradiance``)."""
+    from playground.engine.cache import cached, code_digest, environment_map
     from playground.optics import environment, mapbuild
-    radiance = mapbuild.build("cube", environment.soft_sun_environment, int(res), samples=2)
-    return radiance, mapbuild.irradiance(radiance, int(irradiance_res))
+    radiance = environment_map("cube", environment.soft_sun_environment, int(res), samples=2)
+    # kept beside the radiance it is made from, keyed by its texels
+    key = {"radiance": hashlib.sha256(radiance.tobytes()).hexdigest(), "res": int(irradiance_res),
+           "code": code_digest(mapbuild)}
+    return radiance, cached("irradiance-map", key,
+                            lambda: mapbuild.irradiance(radiance, int(irradiance_res)))

@@ -10,8 +10,8 @@ import hashlib
 import numpy as np
 
 from playground.checking.answers import recorded
-from playground.engine.cache import cached
-from playground.optics import brdf, environment, mapbuild
+from playground.engine.cache import cached, environment_map
+from playground.optics import brdf, environment
 from playground.optics import prefilter as pf
 
 def _environment(name):
@@ -24,8 +24,9 @@ def _environment(name):
 @recorded
 def source_map(name, res):
     """The source paraboloid (2, res, res, 3) of environment ``name``, box-filtered (2 × 2
-    sub-samples a texel), float32, guard band included."""
-    return mapbuild.build("paraboloid", _environment(name), int(res), samples=2)
+    sub-samples a texel), float32, guard band included; read-only, kept on disk
+    (:func:`playground.engine.cache.environment_map`)."""
+    return environment_map("paraboloid", _environment(name), int(res), samples=2)
 
 
 @recorded

@@ -98,5 +98,6 @@ SHADER_MISTAKES = {
 def environment_cube(res):
     """The scenes' environment (``environment.soft_sun_environment``) as a cube map (res², 2 × 2
     sub-samples per texel, float32)."""
-    from playground.optics import environment, mapbuild
-    return mapbuild.build("cube", environment.soft_sun_environment, int(res), samples=2)
+    from playground.engine.cache import environment_map
+    from playground.optics import environment
+    return environment_map("cube", environment.soft_sun_environment, int(res), samples=2)

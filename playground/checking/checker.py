@@ -7,6 +7,7 @@ check per scene against the committed reference.
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -100,11 +101,17 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
                      f"{'is' if len(missing_py) == 1 else 'are'} missing (see the files check).")
     ctx.run = run
     checks += _unless_unrecorded(lesson.hook("numeric_checks"), ctx) + early
-    for sc in scenes:
-        # the n·l / n·v buffer only serves the diagnosis of a failing image: made on demand
-        aux = (lambda sc=sc: render_mod.aux_buffer(sc))
-        checks.append(_image_check(lesson, sc, ctx, refs.get(sc.name), aux, out_dir,
-                                   with_flip, pictures))
+    # a scene's pictures are encoded and written by a thread while the next scene renders
+    # (OpenImageIO lets go of the GIL): 10–15 % of a check had been PNG and EXR writing
+    pending: list = []
+    with ThreadPoolExecutor(max_workers=1) as writer:
+        for sc in scenes:
+            # the n·l / n·v buffer only serves the diagnosis of a failing image: made on demand
+            aux = (lambda sc=sc: render_mod.aux_buffer(sc))
+            checks.append(_image_check(lesson, sc, ctx, refs.get(sc.name), aux, out_dir,
+                                       with_flip, pictures, writer, pending))
+    for check_, written in pending:
+        check_.images = written.result()          # a write that failed raises here, as before
     return Verdict(lesson.id, str(submission), checks, seconds=time.perf_counter() - t0,
                    renderer=gpu.info(), log=run.log)
 
@@ -119,7 +126,8 @@ def _unless_unrecorded(hook, ctx) -> list[Check]:
         return [Check("numeric", "numeric", "fail", 0.0, [str(exc)])]
 
 
-def _image_check(lesson, sc, ctx, ref, aux, out_dir, with_flip, pictures="all") -> Check:
+def _image_check(lesson, sc, ctx, ref, aux, out_dir, with_flip, pictures, writer,
+                 pending: list) -> Check:
     pts = float(lesson.points.get("image", 1))
     name = f"image: {sc.name}"
     try:
@@ -138,6 +146,6 @@ def _image_check(lesson, sc, ctx, ref, aux, out_dir, with_flip, pictures="all") 
     check_ = Check(name, "image", res.status, pts, list(res.hints), figures)
     if out_dir is not None and wanted:
         from .report import write_compare
-        check_.images = write_compare(Path(out_dir), sc.name, img, ref, res,
-                                      lesson.tolerance_for(sc.name))
+        pending.append((check_, writer.submit(write_compare, Path(out_dir), sc.name, img, ref,
+                                              res, lesson.tolerance_for(sc.name))))
     return check_

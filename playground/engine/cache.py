@@ -6,6 +6,7 @@ a cache. Keys name everything the array depends on (source, lobe, resolution, me
 code's version), so a stale entry cannot be found by a changed question."""
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -63,3 +64,28 @@ def _prune(namespace: Path) -> None:
     files = sorted(namespace.glob("*.npy"), key=lambda p: p.stat().st_mtime_ns)
     for old in files[:-ON_DISK] if len(files) > ON_DISK else []:
         old.unlink(missing_ok=True)
+
+
+@functools.lru_cache(maxsize=64)
+def code_digest(*modules) -> str:
+    """A digest of the source files of ``modules``: part of a key whose array that code makes,
+    so an edited function is a new key, never a stale hit (read once a process: the code that
+    runs is the code loaded)."""
+    return hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in modules)).hexdigest()[:16]
+
+
+def environment_map(kind: str, env, res: int, samples: int = 2) -> np.ndarray:
+    """:func:`playground.optics.mapbuild.build` of a module-level environment function (world
+    frame, guard band), kept on disk and in memory, read-only: the lessons' scene maps are
+    float64 evaluations of 0.1–0.2 s each that a check, and every grade child, would otherwise
+    repeat. Keyed by the function's name and the code of its module and of the map builder."""
+    import sys
+    from ..optics import envmap, mapbuild
+    if "<" in env.__qualname__:                  # a closure or lambda: no name to key it by
+        return mapbuild.build(kind, env, int(res), samples)
+    key = {"kind": kind, "environment": f"{env.__module__}.{env.__qualname__}", "res": int(res),
+           "samples": int(samples),
+           "code": code_digest(sys.modules[env.__module__], envmap, mapbuild)}
+    out = cached("environment-map", key, lambda: mapbuild.build(kind, env, int(res), samples))
+    out.setflags(write=False)
+    return out

@@ -124,6 +124,8 @@ def write(path, image, half: bool = True, encoded: bool = False,
     if ext == ".png":
         spec.attribute("oiio:ColorSpace", "sRGB")
         spec.attribute("png:compressionLevel", 1)    # pictures for people: speed over bytes
+        spec.attribute("png:filter", 16)     # "sub" alone: half the time of choosing per row,
+        #                                      the same bytes within 5 % on the check's pictures
     out = oiio.ImageOutput.create(str(tmp))
     if out is None or not out.open(str(tmp), spec):
         raise ImageError(f"{path}: cannot write ({oiio.geterror().strip()}). Check that the folder "

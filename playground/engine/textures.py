@@ -65,8 +65,9 @@ class Texture:
 
 def _write_mipmaps(gl, a: np.ndarray, precision: str) -> int:
     """Every mip level of ``a`` (..., H, W, C), GL's row order, as 2 × 2 box means of the level
-    above in float64, written to the texture ``gl``; the bytes written."""
-    gl.build_mipmaps()                           # allocates the levels; each is written below
+    above in float64, each made and written here (glTexImage at the level, in level 0's
+    internal format): the driver's glGenerateMipmap, only to allocate the levels, had cost
+    llvmpipe 50–100 ms a large texture. The bytes written."""
     level, k, nbytes = a, 0, 0
     while level.shape[-3] > 1 or level.shape[-2] > 1:
         h, w = level.shape[-3:-1]
@@ -75,30 +76,38 @@ def _write_mipmaps(gl, a: np.ndarray, precision: str) -> int:
                               level.shape[-1]).mean(axis=(-4, -2))
         k += 1
         texels = _texels(level, precision)
-        if level.ndim == 4:                      # a texture array: all layers of level k
-            _write_array_level(gl, texels, k)
-        else:
-            gl.write(texels.tobytes(), level=k)
+        _write_level(gl, texels, k)
         nbytes += texels.nbytes
     return nbytes
 
 
-def _write_array_level(gl, texels: np.ndarray, level: int) -> None:
-    """glTexSubImage3D of every layer at mip ``level`` (moderngl's TextureArray.write has no
-    level), bound where moderngl binds for its own uploads."""
+def _write_level(gl, texels: np.ndarray, level: int) -> None:
+    """glTexImage2D (a 2D texture) or glTexImage3D (every layer of an array) at mip ``level``
+    (moderngl writes only levels it allocated, and an array's not at all), bound where moderngl
+    binds for its own uploads."""
     import ctypes
-    c_int, c_uint = ctypes.c_int, ctypes.c_uint
-    sub = gpu.gl_function("glTexSubImage3D", c_uint, c_int, c_int, c_int, c_int, c_int, c_int,
-                          c_int, c_uint, c_uint, ctypes.c_void_p)
+    c_int, c_uint, ptr = ctypes.c_int, ctypes.c_uint, ctypes.c_void_p
     store = gpu.gl_function("glPixelStorei", c_uint, c_int)
-    layers, h, w, c = texels.shape
+    query = gpu.gl_function("glGetTexLevelParameteriv", c_uint, c_int, c_uint,
+                            ctypes.POINTER(c_int))
+    *layers, h, w, c = texels.shape
     fmt = {1: 0x1903, 2: 0x8227, 3: 0x1907, 4: 0x1908}[c]            # RED, RG, RGB, RGBA
     kind = {np.dtype(np.float32): 0x1406, np.dtype(np.float16): 0x140B,
             np.dtype(np.uint8): 0x1401}[texels.dtype]                 # FLOAT, HALF, UBYTE
     data = np.ascontiguousarray(texels)
+    target = 0x8C1A if layers else 0x0DE1                             # 2D_ARRAY, 2D
     gl.use(location=gpu.context().default_texture_unit)
-    store(0x0CF5, 1)                                                  # GL_UNPACK_ALIGNMENT
-    sub(0x8C1A, level, 0, 0, 0, w, h, layers, fmt, kind, data.ctypes.data)   # 2D_ARRAY
+    internal = c_int(0)
+    query(target, 0, 0x1003, ctypes.byref(internal))                  # TEXTURE_INTERNAL_FORMAT
+    store(0x0CF5, 1)                                                  # UNPACK_ALIGNMENT
+    if layers:
+        gpu.gl_function("glTexImage3D", c_uint, c_int, c_int, c_int, c_int, c_int, c_int, c_uint,
+                        c_uint, ptr)(target, level, internal.value, w, h, layers[0], 0, fmt,
+                                     kind, data.ctypes.data)
+    else:
+        gpu.gl_function("glTexImage2D", c_uint, c_int, c_int, c_int, c_int, c_int, c_uint, c_uint,
+                        ptr)(target, level, internal.value, w, h, 0, fmt, kind,
+                             data.ctypes.data)
 
 
 class TextureArray:

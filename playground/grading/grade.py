@@ -1,12 +1,13 @@
 """``playground grade``: a whole class, one isolated process per student.
 
-Each student is checked by ``python -m playground.grading.gradechild`` — a fresh process with a fresh
-EGL context (shared by that student's lessons), a wall-clock limit, no inherited file
+Each student is checked by ``python -m playground.grading.gradechild`` — a fresh process with a
+fresh EGL context (shared by that student's lessons), a wall-clock limit, no inherited file
 descriptors and a private temporary folder — which runs the very same
-:func:`playground.checking.checker.check` as ``playground check``; the student's Python runs one level
-further down, in the sandbox, forked by a zygote. This process only reads the JSON verdict lines
-the grade child prints and the pictures it wrote, and writes every result file itself, into a
-staging folder that replaces the results only when everything is written.
+:func:`playground.checking.checker.check` as ``playground check``. The student's Python runs
+apart, in a sandbox of its own per lesson that this process starts, and its results reach the
+grade child on its stdin. This process only reads the JSON verdict lines the grade child prints
+and the pictures it wrote, and writes every result file itself, into a staging folder that
+replaces the results only when everything is written.
 """
 from __future__ import annotations
 
