@@ -599,7 +599,42 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
           f"the shader and truth caches): {warm:.1f} s; without it {net:.2f} full submissions/s "
           f"({net / jobs:.2f} per core), {1000 * (wall - warm) * jobs / len(verdicts):.0f} ms per "
           "lesson check per core")
+    r = subprocess.run([sys.executable, "-c", "from playground import bench; "
+                        "bench._warm_process_check()"], capture_output=True, text=True,
+                       env=_child_env())
+    print(r.stdout.strip() or f"(the in-process check failed: {r.stderr.strip()[-300:]})")
     return 0
+
+
+def _warm_process_check() -> None:
+    """What one full submission costs where nothing starts: every lesson checked in one process
+    that has its GL context, imports and caches, each with GLSL of its own (a new student's, so
+    the shader cache has the program but every map made with the student's code is made again),
+    the student's Python in its sandbox as in a check, no pictures written."""
+    import shutil
+    import uuid
+    from .checking.checker import check
+    from .engine import gpu
+    chosen = lessons.all_lessons()
+    gpu.context()
+    with tempfile.TemporaryDirectory() as tmp:
+        def copy(lesson):
+            sub = Path(tmp) / uuid.uuid4().hex / lesson.id
+            shutil.copytree(lesson.solution_dir, sub)
+            for f in sub.glob("*.frag"):
+                f.write_text(f.read_text() + f"\n// {sub.parent.name}\n")
+            return sub
+        for lesson in chosen:                       # imports, programs and truth, once
+            check(lesson, copy(lesson), None, with_flip=False)
+        seconds = []
+        for _ in range(3):
+            t = time.perf_counter()
+            for lesson in chosen:
+                check(lesson, copy(lesson), None, with_flip=False)
+            seconds.append(time.perf_counter() - t)
+    print(f"one full submission checked in a warm process (nothing started but the student's "
+          f"sandboxed Python): {statistics.median(seconds):.2f} s, median of 3 ({len(chosen)} "
+          "lessons) — the bound on what a faster grader could reach on this machine")
 
 
 if __name__ == "__main__" and len(sys.argv) == 6 and sys.argv[1] == "pyrender":

@@ -66,6 +66,8 @@ def cmd_check(a) -> int:
                          f"lessons/{lesson.id}/starter/).")
     # the student's child process first: it then runs while this one imports and sets up GL
     started = sandbox.start_for(lesson, Path(a.submission))
+    from .engine.gpu import quick_compiles
+    quick_compiles()
     if a.view:
         _lesson_view(lesson, a.view)        # an unknown name is told before the check, not after
     from .checking.checker import check
@@ -300,7 +302,9 @@ def _render_sweep(a, sc, lesson, source) -> int:
 
 
 def cmd_watch(a) -> int:
+    from .engine.gpu import quick_compiles
     from .watch import watch
+    quick_compiles()                      # every save is GLSL the driver has never seen
     lesson = lessons.get(a.lesson)
     if not Path(a.submission).is_dir():
         raise UsageError(f"{a.submission} is not a folder: pass the folder that holds your "

@@ -30,3 +30,25 @@ def test_check_without_egl_is_one_paragraph_exit_2():
     r = _broken("check", "phong-table", "lessons/phong-table/solution", "--no-images")
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert r.stderr.count("\n") <= 1 and "tried moderngl backend 'egl'" in r.stderr
+
+
+def test_quick_compiles_only_before_the_context_and_never_over_the_users_choice(monkeypatch):
+    """GALLIVM_PERF=nopt is asked for before a context exists (the driver reads it then), a
+    value the user set — empty too — is kept, and a process with a context is left alone."""
+    import os
+    import subprocess
+    import sys
+    from playground.engine import gpu
+    code = ("import os; from playground.engine import gpu; gpu.quick_compiles(); "
+            "print(repr(os.environ.get('GALLIVM_PERF')))")
+    for preset, want in ((None, "'nopt'"), ("", "''"), ("no_quad_lod", "'no_quad_lod'")):
+        env = {k: v for k, v in os.environ.items() if k != "GALLIVM_PERF"}
+        if preset is not None:
+            env["GALLIVM_PERF"] = preset
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, check=True).stdout.strip()
+        assert out == want, preset
+    gpu.context()
+    monkeypatch.delenv("GALLIVM_PERF", raising=False)
+    gpu.quick_compiles()
+    assert "GALLIVM_PERF" not in os.environ

@@ -40,6 +40,18 @@ def _egl_diagnosis(exc: BaseException) -> str:
     )
 
 
+def quick_compiles() -> None:
+    """For a process that draws a few small images with GLSL it has never seen (a check after
+    an edit, the grader's next student): ask llvmpipe to skip LLVM's optimisation passes
+    (Mesa's ``GALLIVM_PERF=nopt``), before the context exists. Compiling, not drawing, is most
+    of such a check: a freshly edited check 0.75–0.95× the time, a whole submission graded
+    0.88× (``playground bench --check-latency --fresh``, ``--grade-throughput``), where an
+    unchanged re-check, its programs cached, draws up to 1.2× slower. A value the user set,
+    empty included, is kept; other drivers ignore it."""
+    if _CTX is None:
+        os.environ.setdefault("GALLIVM_PERF", "nopt")
+
+
 def context():
     """Return the process-wide moderngl context, creating it on first call.
 

@@ -166,7 +166,10 @@ def _start_grade_child(work: Path, job: dict, sandboxed: bool, uid, shader_seed=
     env = {"HOME": "/tmp", "PLAYGROUND_LESSONS": str(lessons_mod.root()),
            # llvmpipe's render threads only contend with the other jobs on small images
            "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "0"),
-           **({"PLAYGROUND_SHADER_SEED": str(shader_seed)} if shader_seed else {})}
+           **({"PLAYGROUND_SHADER_SEED": str(shader_seed)} if shader_seed else {}),
+           # the instructor's choice of LLVM passes, as the warm-up's compiles had it
+           **({"GALLIVM_PERF": os.environ["GALLIVM_PERF"]} if "GALLIVM_PERF" in os.environ
+              else {})}
     truth_cache = cache.folder()
     if truth_cache.is_dir():          # read only: arrays of the truth, made by trusted runs
         env["PLAYGROUND_CACHE"] = str(truth_cache)

@@ -25,6 +25,8 @@ def main(job_path: str) -> int:
     if job.get("nproc"):
         resource.setrlimit(resource.RLIMIT_NPROC, (job["nproc"], job["nproc"]))
     _private_shader_cache()
+    from ..engine.gpu import quick_compiles
+    quick_compiles()                      # each student's GLSL is new to the driver
     from ..checking import checker, lessons, sandbox
     runs = sys.stdin.buffer
     for lesson_id in job["lessons"]:
