@@ -64,14 +64,17 @@ def cmd_check(a) -> int:
         raise UsageError(f"{a.submission} is not a folder: pass the folder that holds your "
                          f"{', '.join(lesson.student_files)} (start from a copy of "
                          f"lessons/{lesson.id}/starter/).")
-    # the student's child process first: it then runs while this one imports and sets up GL
+    out_dir = None if a.no_images else Path(a.output or OUT / "check" / lesson.id)
+    if out_dir is not None:
+        _writable(out_dir)
+    if a.view:
+        _lesson_view(lesson, a.view)        # an unknown name is told before the check, not after
+    # the student's child process first (after every usage error, which would leave its folder):
+    # it then runs while this one imports and sets up GL
     started = sandbox.start_for(lesson, Path(a.submission))
     from .engine.gpu import quick_compiles
     quick_compiles()
-    if a.view:
-        _lesson_view(lesson, a.view)        # an unknown name is told before the check, not after
     from .checking.checker import check
-    out_dir = None if a.no_images else Path(a.output or OUT / "check" / lesson.id)
     v = check(lesson, Path(a.submission), out_dir, with_flip=not a.no_flip, started=started)
     if a.json:
         print(json.dumps(v.to_dict(), indent=2, default=str))
@@ -87,6 +90,19 @@ def cmd_check(a) -> int:
         write_views(lesson, out_dir or Path(a.output or OUT / "check" / lesson.id), a.view,
                     a.term and not a.json, Path(a.submission))
     return 0 if v.passed else 1
+
+
+def _writable(folder: Path) -> None:
+    """Make the pictures' folder now, so that one that cannot be written is said before the
+    check runs, not after it."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if not os.access(folder, os.W_OK):
+            raise PermissionError(13, "Permission denied")
+    except OSError as exc:
+        raise UsageError(f"{folder}: the pictures cannot be written there "
+                         f"({exc.strerror or exc}); pass a folder you can write to with -o "
+                         "FOLDER, or --no-images to write none.") from None
 
 
 def _lesson_view(lesson, name: str) -> bool:

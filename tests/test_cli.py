@@ -52,6 +52,27 @@ def test_check_json_schema_and_pictures(tmp_path):
     assert images.read(img["images"]["compare"]).shape[1] > 4 * sc.width   # … | FLIP
 
 
+def test_every_image_check_names_its_pictures_and_an_unwritable_folder_is_one_paragraph(
+        tmp_path):
+    """The pictures are written by a thread while the next scene renders: every image check
+    still names its own two files, each holding its own scene; a folder that cannot be written
+    is one paragraph naming the file, exit code 2, no traceback."""
+    v = json.loads(pg("check", "phong-table", SOLUTION, "--json", "-o", tmp_path).stdout)
+    shots = [c for c in v["checks"] if c["kind"] == "image"]
+    assert len(shots) == len(lessons.get("phong-table").scenes)
+    for c in shots:
+        scene = c["name"].split(": ")[1]
+        assert c["images"]["compare"].endswith(f"{scene}.png")
+        assert c["images"]["yours"].endswith(f"{scene}_yours.exr")
+        sc = lessons.get("phong-table").scene(scene)
+        assert images.read(c["images"]["yours"], raw=True).shape[:2] == (sc.height, sc.width)
+    (tmp_path / "file").write_text("")
+    r = pg("check", "phong-table", SOLUTION, "-o", tmp_path / "file" / "pictures")
+    assert r.returncode == 2 and r.stderr.count("\n") <= 2, r.stderr
+    assert "file/pictures: the pictures cannot be written there" in r.stderr
+    assert "--no-images" in r.stderr
+
+
 def test_check_failure_exit_code_and_text(tmp_path):
     r = pg("check", "phong-table", lessons.get("phong-table").path / "starter", "-o", tmp_path)
     assert r.returncode == 1
