@@ -8,6 +8,8 @@ c = (n + 1)/2, and decoded c·2 − 1.
 """
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from playground.checking.answers import recorded
@@ -29,17 +31,34 @@ def _face_frames(positions, uvs, faces):
     return (e1 * d2[:, 1:] - e2 * d1[:, 1:]) * inv, (e2 * d1[:, :1] - e1 * d2[:, :1]) * inv
 
 
+_ACCUMULATED: dict = {}           # mesh digest -> its sums: a check asks twice a mesh
+
+
 def _accumulated(positions, normals, uvs, faces):
-    faces = np.asarray(faces, dtype=np.int64)
-    tf, bf = _face_frames(positions, uvs, faces)
-    t, b = (np.zeros_like(np.asarray(positions, float)) for _ in range(2))
-    size = np.zeros((len(t), 2))
-    for k in range(3):
-        np.add.at(t, faces[:, k], tf)
-        np.add.at(b, faces[:, k], bf)
-        np.add.at(size, faces[:, k], np.stack([np.linalg.norm(tf, axis=1),
-                                               np.linalg.norm(bf, axis=1)], 1))
-    return _unit(normals), t, b, size
+    """Per vertex: the unit normal, Σ dP/du and Σ dP/dv over its faces, and the sums of their
+    lengths; read-only, shared."""
+    arrays = [np.ascontiguousarray(positions, dtype=np.float64),
+              np.ascontiguousarray(normals, dtype=np.float64),
+              np.ascontiguousarray(uvs, dtype=np.float64),
+              np.ascontiguousarray(faces, dtype=np.int64)]
+    key = hashlib.sha1(b"".join(a.tobytes() + str(a.shape).encode() for a in arrays)).digest()
+    if key not in _ACCUMULATED:
+        positions, normals, uvs, faces = arrays
+        tf, bf = _face_frames(positions, uvs, faces)
+        per_face = np.concatenate([tf, bf, np.linalg.norm(tf, axis=1)[:, None],
+                                   np.linalg.norm(bf, axis=1)[:, None]], axis=1)
+        # every face's values onto its three corners: a bincount per column (np.add.at, 10×
+        # slower, had been most of the lesson's numeric checks)
+        corner, n = faces.T.ravel(), len(positions)
+        sums = np.stack([np.bincount(corner, weights=np.tile(per_face[:, j], 3), minlength=n)
+                         for j in range(per_face.shape[1])], axis=1)
+        out = (_unit(normals), sums[:, 0:3], sums[:, 3:6], sums[:, 6:8])
+        for a in out:
+            a.setflags(write=False)
+        if len(_ACCUMULATED) >= 16:
+            _ACCUMULATED.pop(next(iter(_ACCUMULATED)))
+        _ACCUMULATED[key] = out
+    return _ACCUMULATED[key]
 
 
 def _frames(n, t, b, orthogonalise=True):
