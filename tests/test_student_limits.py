@@ -139,3 +139,27 @@ def test_a_check_at_home_starts_the_sandbox_without_a_probe_first(sub, monkeypat
     assert os.path.basename(handle.proc.args[0]) == "bwrap"
     assert checker.check(LESSON, sub, with_flip=False, started=handle).passed
     assert not asked
+
+
+def test_a_child_never_waited_for_leaves_nothing(tmp_path):
+    """A handle dropped between start and wait (an error in between), or still held when the
+    interpreter exits, ends its child and removes its folder all the same."""
+    import gc
+    import subprocess
+    import sys
+    from playground.checking import lessons, sandbox
+    lesson = lessons.get("phong-table")
+    h = sandbox.start_for(lesson, lesson.solution_dir, sandboxed=False)
+    proc, workdir = h.proc, h.workdir
+    assert workdir.is_dir()
+    del h
+    gc.collect()
+    assert proc.poll() is not None and not workdir.exists()
+    code = ("import sys; from playground.checking import lessons, sandbox; "
+            "l = lessons.get('phong-table'); h = sandbox.start_for(l, l.solution_dir, "
+            "sandboxed=False); print(h.workdir, h.proc.pid, flush=True); sys.exit(3)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    folder, pid = r.stdout.split()
+    assert r.returncode == 3 and not __import__("os").path.exists(folder)
+    assert not __import__("os").path.exists(f"/proc/{pid}") or \
+        open(f"/proc/{pid}/stat").read().split()[2] == "Z"

@@ -20,6 +20,7 @@ import sys
 import tempfile
 import threading
 import time
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -73,6 +74,9 @@ class Handle:
         self.own_uid = own_uid          # a spare uid taken for this child alone: given back
         self.held = held                # (lesson, submission): started ahead, waiting for release
         self.retry = None               # start()'s arguments where bubblewrap was only tried
+        # a handle dropped without wait() or cancel() (an error between start and wait), or
+        # left at the interpreter's exit: its child is ended and its folder removed all the same
+        self._abandoned = weakref.finalize(self, _abandoned, proc, workdir)
 
     def release(self) -> "Handle":
         """A child started ahead (``start(..., hold=True)``: interpreter and numpy loaded, the
@@ -93,6 +97,7 @@ class Handle:
 
     def cancel(self) -> None:
         """End a child that was never released (a watch that stops), leaving nothing."""
+        self._abandoned.detach()
         _kill(self.proc)
         if self.own_uid is not None:
             release_uid(self.own_uid)
@@ -318,6 +323,12 @@ def _kill(proc) -> None:
     proc.wait()
 
 
+def _abandoned(proc, workdir) -> None:
+    if proc.poll() is None:          # never reaped: its pid cannot be another process's yet
+        _kill(proc)
+    shutil.rmtree(workdir, ignore_errors=True)
+
+
 def wait(h: Handle) -> StudentRun:
     run = StudentRun()
     try:
@@ -330,6 +341,7 @@ def wait(h: Handle) -> StudentRun:
     records = h.reader.finish()
     run.log = h.log.finish()
     shutil.rmtree(h.workdir, ignore_errors=True)
+    h._abandoned.detach()
     if h.retry and not records and h.proc.returncode and bwrap.problem():
         # bubblewrap could not make the sandbox here (it ran nothing): a plain process, as the
         # probe would have chosen (a student's own machine; the grader never gets here)
