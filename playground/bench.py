@@ -403,6 +403,18 @@ def watch_latency(saves: int = 20, lesson_id: str = "phong-table") -> int:
 CHECK_TARGET_S = 0.5               # issue 17: a cold check's median, every lesson
 
 
+def edited_copy(src: Path, dest: Path, tag: str) -> Path:
+    """A copy of submission ``src`` at ``dest`` whose GLSL files end in the comment ``tag``: a
+    text the shader cache has never seen, as after a student's edit (or another student's)."""
+    import shutil
+    shutil.copytree(src, dest)
+    for f in dest.iterdir():
+        if f.suffix in (".frag", ".glsl", ".vert"):
+            with open(f, "a") as out:
+                out.write(f"\n// {tag}\n")
+    return dest
+
+
 def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
                   against: Path | None = None) -> int:
     """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images
@@ -410,7 +422,6 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
     whose GLSL ends in a comment of its own, so Mesa's shader cache has never seen it (a
     student's check after an edit). ``against``: another checkout of the playground (an older
     commit, say) checked the same way, run for run alternating with this one, with the ratio."""
-    import shutil
     import uuid
     sides = [("this", lessons.REPO)] + ([("against", Path(against).resolve())] if against else [])
     ids = list(lesson_ids or [l.id for l in lessons.all_lessons()])
@@ -419,12 +430,8 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
         def command(root: Path, lesson_id: str):
             sub = root / "lessons" / lesson_id / "solution"
             if fresh:
-                copy = Path(out) / f"sub-{uuid.uuid4().hex}"
-                shutil.copytree(sub, copy)
-                for f in copy.iterdir():
-                    if f.suffix in (".frag", ".glsl", ".vert"):
-                        f.write_text(f.read_text() + f"\n// {copy.name}\n")
-                sub = copy
+                tag = f"sub-{uuid.uuid4().hex}"
+                sub = edited_copy(sub, Path(out) / tag, tag)
             # `python -m` puts the working folder first on sys.path: each side runs its own code
             return [sys.executable, "-m", "playground", "check", lesson_id, str(sub), "-o",
                     str(Path(out) / "pictures")]
@@ -552,7 +559,6 @@ def sandbox_cost(runs: int = 7) -> dict:
 def grade_throughput(students: int = 200, jobs: int = 2) -> int:
     """Grade a synthetic class (correct, wrong and hostile submissions for every lesson) and
     report full submissions per second and per-check latency."""
-    import shutil
     from .grading.grade import grade
     chosen = lessons.all_lessons()
     wrong = {l.id: sorted(p for p in (lessons.REPO / "tests" / "submissions" / l.id).iterdir()
@@ -566,10 +572,8 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
                 kind = i % 4            # 0, 1: correct; 2: wrong; 3: hostile
                 src = wrong[lesson.id][i % len(wrong[lesson.id])] if kind == 2 and wrong[lesson.id] \
                     else lesson.solution_dir
-                shutil.copytree(src, dest)
-                for glsl in dest.glob("*.frag"):   # each student's own text, as in a real class:
-                    with open(glsl, "a") as f:     # the shader cache then cannot hold it
-                        f.write(f"\n// student{i:03d}\n")
+                # each student's own text, as in a real class: the shader cache cannot hold it
+                edited_copy(src, dest, f"student{i:03d}")
                 if kind == 3:              # a lesson without Python gets a shader that fails
                     py = [f for f in lesson.student_files if f.endswith(".py")]
                     with open(dest / (py[0] if py else lesson.student_files[0]), "a") as f:
@@ -611,7 +615,6 @@ def _warm_process_check() -> None:
     that has its GL context, imports and caches, each with GLSL of its own (a new student's, so
     the shader cache has the program but every map made with the student's code is made again),
     the student's Python in its sandbox as in a check, no pictures written."""
-    import shutil
     import uuid
     from .checking.checker import check
     from .engine import gpu
@@ -619,11 +622,8 @@ def _warm_process_check() -> None:
     gpu.context()
     with tempfile.TemporaryDirectory() as tmp:
         def copy(lesson):
-            sub = Path(tmp) / uuid.uuid4().hex / lesson.id
-            shutil.copytree(lesson.solution_dir, sub)
-            for f in sub.glob("*.frag"):
-                f.write_text(f.read_text() + f"\n// {sub.parent.name}\n")
-            return sub
+            tag = uuid.uuid4().hex
+            return edited_copy(lesson.solution_dir, Path(tmp) / tag / lesson.id, tag)
         for lesson in chosen:                       # imports, programs and truth, once
             check(lesson, copy(lesson), None, with_flip=False)
         seconds = []

@@ -59,3 +59,16 @@ def test_a_closure_is_built_not_cached(fresh):
     got = cache.environment_map("cube", lambda d: np.full(d.shape, level), 4, 1)
     assert np.allclose(got, 3.0)
     assert not (fresh / "environment-map").exists()
+
+
+def test_a_rotated_or_unguarded_map_is_a_key_of_its_own(fresh):
+    """The frame and the guard band are part of the key: each map is the one built so."""
+    env = environment.default_environment
+    turn = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    plain = cache.environment_map("sphere", env, 8, 2)
+    turned = cache.environment_map("sphere", env, 8, 2, eye_to_world=turn)
+    bare = cache.environment_map("paraboloid", env, 8, 2, guard=False)
+    assert np.array_equal(turned, mapbuild.build("sphere", env, 8, 2, True, turn))
+    assert np.array_equal(bare, mapbuild.build("paraboloid", env, 8, 2, False))
+    assert not np.array_equal(plain, turned)
+    assert len(list((fresh / "environment-map").glob("*.npy"))) == 3

@@ -5,15 +5,13 @@ result looks like. numpy only."""
 from __future__ import annotations
 
 import functools
-import sys
 
 import numpy as np
 
 from playground.checking.answers import recorded
-from playground.engine.cache import cached, code_digest
-from playground.optics import environment, envmap, mapbuild
+from playground.engine.cache import environment_map
+from playground.optics import envmap, mapbuild
 
-from . import calls
 from .calls import env_function, eye_to_world, map_spec
 
 
@@ -26,20 +24,13 @@ def rim_texels(res) -> np.ndarray:
 
 @functools.lru_cache(maxsize=64)        # the scenes' and probes' maps and the mistakes' variants
 def _truth(kind, res, samples, env, e2w, guard=True, rim=""):
-    def make():
-        m2w = np.array(e2w).reshape(3, 3)
-        if rim:
-            return _rim_variant(kind, res, samples, env_function({"environment": env}), m2w, rim)
-        return mapbuild.build(kind, env_function({"environment": env}), res, samples, guard, m2w)
-    if env in ("default", "probe"):      # the analytic ones, kept on disk, keyed by their code
-        key = {"kind": kind, "res": int(res), "samples": int(samples), "environment": env,
-               "eye_to_world": [float(v) for v in e2w], "guard": bool(guard), "rim": rim,
-               "code": code_digest(environment, envmap, mapbuild, calls, sys.modules[__name__])}
-        m = cached("envmaps-truth", key, make)
-    else:                                # a lat-long file: its bytes could change under a key
-        m = make()
-    m.setflags(write=False)              # shared by every caller
-    return m
+    e2w = np.array(e2w).reshape(3, 3)
+    if rim:
+        m = _rim_variant(kind, res, samples, env_function({"environment": env}), e2w, rim)
+        m.setflags(write=False)          # shared by every caller
+        return m
+    # kept on disk too (an analytic environment's: its code is the key)
+    return environment_map(kind, env_function({"environment": env}), res, samples, guard, e2w)
 
 
 def _sub_sample_rho2(res, samples) -> np.ndarray:

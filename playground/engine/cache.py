@@ -10,6 +10,7 @@ import functools
 import hashlib
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -74,18 +75,26 @@ def code_digest(*modules) -> str:
     return hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in modules)).hexdigest()[:16]
 
 
-def environment_map(kind: str, env, res: int, samples: int = 2) -> np.ndarray:
-    """:func:`playground.optics.mapbuild.build` of a module-level environment function (world
-    frame, guard band), kept on disk and in memory, read-only: the lessons' scene maps are
-    float64 evaluations of 0.1–0.2 s each that a check, and every grade child, would otherwise
-    repeat. Keyed by the function's name and the code of its module and of the map builder."""
-    import sys
+def environment_map(kind: str, env, res: int, samples: int = 2, guard: bool = True,
+                    eye_to_world=None) -> np.ndarray:
+    """:func:`playground.optics.mapbuild.build` of an environment function, kept on disk and in
+    memory, read-only: the lessons' scene maps are float64 evaluations of 0.1–0.2 s each that a
+    check, and every grade child, would otherwise repeat. Keyed by the function's name and the
+    code of its module and of the map builder; a closure (a lat-long file's, whose bytes could
+    change under any name) is built each time."""
     from ..optics import envmap, mapbuild
-    if "<" in env.__qualname__:                  # a closure or lambda: no name to key it by
-        return mapbuild.build(kind, env, int(res), samples)
-    key = {"kind": kind, "environment": f"{env.__module__}.{env.__qualname__}", "res": int(res),
-           "samples": int(samples),
-           "code": code_digest(sys.modules[env.__module__], envmap, mapbuild)}
-    out = cached("environment-map", key, lambda: mapbuild.build(kind, env, int(res), samples))
+    module = sys.modules.get(env.__module__)
+
+    def build():
+        return mapbuild.build(kind, env, int(res), samples, guard, eye_to_world)
+    if "<" in env.__qualname__ or module is None:
+        out = build()
+    else:
+        key = {"kind": kind, "environment": f"{env.__module__}.{env.__qualname__}",
+               "res": int(res), "samples": int(samples), "guard": bool(guard),
+               "eye_to_world": None if eye_to_world is None else
+               np.asarray(eye_to_world, dtype=np.float64).ravel().tolist(),
+               "code": code_digest(module, envmap, mapbuild)}
+        out = cached("environment-map", key, build)
     out.setflags(write=False)
     return out
