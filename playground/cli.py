@@ -667,6 +667,27 @@ def main(argv=None) -> int:
         return _exit_code(exc)
 
 
+def run() -> None:
+    """The program: :func:`main`, then out without the interpreter's teardown (freeing every
+    module, numpy's and the GL driver's state: 25–30 ms of a 0.5 s check, measured) once what
+    must happen at exit has: output flushed, every thread joined, the ``atexit`` functions run
+    (the sandbox's: no child or temporary folder outlives us). In-process callers (the tests)
+    call :func:`main` and keep their interpreter."""
+    code = main()
+    import atexit
+    import threading
+    for t in threading.enumerate():
+        if t is not threading.current_thread() and not t.daemon:
+            t.join()
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BrokenPipeError:
+        code = code or 1
+    os._exit(code)
+
+
 def _exit_code(exc: Exception) -> int:
     """One paragraph for what went wrong, and the exit code: 1 for the student's code, 2 for
     bad usage or unreadable input, 2 for a bug of ours. The exception classes are imported

@@ -244,3 +244,21 @@ def test_watch_set_draws_every_scene_with_the_changed_value(tmp_path):
     r = pg("watch", "phong-table", SOLUTION, "-o", tmp_path / "x", "--set",
            "material.shininess=3", "--max-runs", "1")
     assert r.returncode == 2 and "shininess" in r.stderr and "[watch]" not in r.stdout, r.stderr
+
+
+def test_the_program_ends_with_everything_done_and_nothing_left(tmp_path):
+    """`playground` leaves without the interpreter's teardown (cli.run): yet its output is all
+    there, through a pipe, its pictures are written, and its student child's temporary folder is
+    gone (the sandbox's exit functions ran)."""
+    import os
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    r = subprocess.run([sys.executable, "-m", "playground", "check", "phong-table", SOLUTION,
+                        "-o", tmp_path / "pics"], capture_output=True, text=True, timeout=120,
+                       env=dict(os.environ, TMPDIR=str(tmp)))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.rstrip().splitlines()[-1].startswith("PASS  score 12/12"), r.stdout
+    scenes = lessons.get("phong-table").scenes
+    assert all((tmp_path / "pics" / f"{s}.png").is_file() and
+               (tmp_path / "pics" / f"{s}_yours.exr").is_file() for s in scenes)
+    assert list(tmp.iterdir()) == []

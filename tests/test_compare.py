@@ -178,3 +178,49 @@ def test_a_references_display_is_encoded_once_and_handed_out_as_a_copy():
     writable = ref.copy()
     cmp.display(writable)
     assert id(writable) not in cmp._DISPLAYS          # a student's render is never kept
+
+
+def test_a_references_comparison_parts_are_made_once_and_change_nothing():
+    """compare keeps what it needs of a read-only reference (its neighbourhood ranges, its
+    brightest pixels) for the process: every figure, hint and error map is the same as against
+    a writable copy, which is never kept; the neighbourhood error is the brute-force distance
+    from each (2k+1)² window's range, in float64."""
+    from playground.checking import compare as cmp
+    rng = np.random.default_rng(5)
+    ref = (disc(h=40, w=48, value=3.0)[..., [0, 0, 0]] * [1.0, 0.7, 0.4]).astype(np.float32)
+    ref = np.concatenate([ref, np.ones(ref.shape[:2] + (1,), np.float32)], axis=2)
+    ref.setflags(write=False)
+    for tol in (TOL, dict(TOL, neighbourhood=2, relative=True)):
+        for yours in (ref * 0.93, np.roll(ref, 1, axis=1),
+                      ref + rng.normal(0, 0.02, ref.shape).astype(np.float32)):
+            kept, fresh = compare(yours, ref, tol, with_flip=False), \
+                compare(yours, ref.copy(), tol, with_flip=False)
+            assert id(ref) in cmp._REFERENCES
+            assert kept.status == fresh.status and kept.hints == fresh.hints
+            assert kept.figures == fresh.figures
+            np.testing.assert_array_equal(kept.error, fresh.error)
+    assert not any(v[0].flags.writeable for v in cmp._REFERENCES.values())  # no render kept
+    a, r, k = rng.random((9, 11, 3)), rng.random((9, 11, 3)), 2
+    brute = np.zeros((9, 11))
+    for y in range(9):
+        for x in range(11):
+            win = r[max(y - k, 0):y + k + 1, max(x - k, 0):x + k + 1].reshape(-1, 3)
+            brute[y, x] = np.maximum(np.maximum(win.min(0) - a[y, x], a[y, x] - win.max(0)),
+                                     0).max()
+    np.testing.assert_allclose(neighbourhood_error(a, r, k), brute, rtol=0, atol=1e-15)
+
+
+def test_a_picture_made_of_codes_is_the_picture_made_of_floats(tmp_path):
+    """The check's pictures are put together as 8-bit codes: the same pixels as composing the
+    display floats and rounding at the end, and written to PNG as they are."""
+    from playground.checking.report import codes, side_by_side
+    from playground.engine import images
+    rng = np.random.default_rng(9)
+    panels = [("yours", rng.random((20, 16, 3))), ("error", rng.random((20, 24, 3)) * 1.2 - 0.1)]
+    as_floats = side_by_side(panels)
+    as_codes = side_by_side([(t, codes(p)) for t, p in panels])
+    assert as_codes.dtype == np.uint8
+    np.testing.assert_array_equal(as_codes, codes(as_floats))
+    a = images.write(tmp_path / "a.png", as_codes, encoded=True)
+    b = images.write(tmp_path / "b.png", as_floats, encoded=True)
+    np.testing.assert_array_equal(images.read(a, raw=True), images.read(b, raw=True))

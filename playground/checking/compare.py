@@ -26,19 +26,93 @@ class ImageResult:
     display: tuple | None = None      # (yours, reference) as sRGB in [0, 1], for the pictures
 
 
+def _planes(img, dtype=np.float64) -> np.ndarray:
+    """(H, W, C) -> (min(C, 3), H, W), contiguous. Colour as the leading axis turns every
+    reduction over R, G, B into element-wise work on whole planes: numpy reduces a length-3 last
+    axis several times slower (a 128² image's max over channels: 0.65 ms against 0.05 ms)."""
+    x = np.asarray(img)
+    return np.ascontiguousarray(np.moveaxis(x[..., :3], -1, 0), dtype=dtype)
+
+
 def _window(x: np.ndarray, k: int, op) -> np.ndarray:
-    """``op`` (np.minimum or np.maximum) over the (2k+1)² window around each pixel of x (H, W, …),
-    edges repeated. Separable: along rows, then along columns, 2(2k+1) passes, not (2k+1)²."""
-    h, w = x.shape[:2]
-    pad = np.pad(x, ((k, k), (0, 0)) + ((0, 0),) * (x.ndim - 2), mode="edge")
-    out = pad[:h].copy()
+    """``op`` (np.minimum or np.maximum) over the (2k+1)² window around each pixel of x
+    (…, H, W), edges repeated. Separable: along columns, then along rows, 2(2k+1) passes, not
+    (2k+1)²."""
+    h, w = x.shape[-2:]
+    lead = ((0, 0),) * (x.ndim - 2)
+    pad = np.pad(x, lead + ((k, k), (0, 0)), mode="edge")
+    out = pad[..., :h, :].copy()
     for dy in range(1, 2 * k + 1):
-        op(out, pad[dy:dy + h], out=out)
-    pad = np.pad(out, ((0, 0), (k, k)) + ((0, 0),) * (x.ndim - 2), mode="edge")
-    out = pad[:, :w].copy()
+        op(out, pad[..., dy:dy + h, :], out=out)
+    pad = np.pad(out, lead + ((0, 0), (k, k)), mode="edge")
+    out = pad[..., :w].copy()
     for dx in range(1, 2 * k + 1):
-        op(out, pad[:, dx:dx + w], out=out)
+        op(out, pad[..., dx:dx + w], out=out)
     return out
+
+
+class _Reference:
+    """What comparisons need of one reference image, each part made once: a loaded reference
+    is read-only and shared by every check of a process, which all ask the same of it (its
+    neighbourhood ranges, its brightest pixels): a warm comparison takes 0.4× a cold one. Kept
+    in float32 when the image is (references are): the same values as float64, half the memory
+    (a whole course's references, planes and ranges: 37 MB)."""
+
+    def __init__(self, img):
+        single = np.asarray(img).dtype in (np.float32, np.float16)
+        self.planes = _planes(img, np.float32 if single else np.float64)
+        self.flat = self.planes.reshape(self.planes.shape[0], -1)
+        self.total = self.flat.sum(axis=1, dtype=np.float64)
+        self._memo: dict = {}
+
+    def _get(self, key, make):
+        if key not in self._memo:
+            self._memo[key] = make()
+        return self._memo[key]
+
+    def ranges(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        return self._get(("range", k), lambda: (_window(self.planes, k, np.minimum),
+                                               _window(self.planes, k, np.maximum)))
+
+    def peak(self) -> np.ndarray:
+        """The brightest channel per pixel (H, W)."""
+        return self._get("peak", lambda: self.planes.max(axis=0))  # exact in float32
+
+    def local_peak(self, k: int) -> np.ndarray:
+        return self._get(("local_peak", k), lambda: _window(self.peak(), k, np.maximum))
+
+    def brightest(self, share: float) -> tuple[int, np.ndarray] | None:
+        """(N, the per-channel light of the N brightest pixels), N = ``share`` % of the object's
+        pixels; None for a black reference."""
+        def make():
+            covered = int((self.peak() > 0).sum())
+            if not covered:
+                return None
+            n = max(1, int(np.ceil(share / 100 * covered)))
+            lum = self.flat.sum(axis=0, dtype=np.float64)
+            top = np.argpartition(lum, lum.shape[0] - n)[-n:]
+            return n, self.flat[:, top].sum(axis=1, dtype=np.float64)
+        return self._get(("brightest", share), make)
+
+
+_REFERENCES: dict = {}   # id -> (read-only image, its _Reference): the references of a process
+
+
+def _reference(img) -> _Reference:
+    if isinstance(img, np.ndarray) and not img.flags.writeable:
+        hit = _REFERENCES.get(id(img))
+        if hit is not None and hit[0] is img:
+            return hit[1]
+        if len(_REFERENCES) >= 64:
+            _REFERENCES.clear()
+        _REFERENCES[id(img)] = (img, _Reference(img))
+        return _REFERENCES[id(img)][1]
+    return _Reference(img)
+
+
+def _outside(a: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """How far each pixel of the planes ``a`` lies outside [lo, hi], max over channels (H, W)."""
+    return np.maximum(np.maximum(lo - a, a - hi), 0.0).max(axis=0)
 
 
 def neighbourhood_error(actual: np.ndarray, reference: np.ndarray, k: int) -> np.ndarray:
@@ -47,8 +121,7 @@ def neighbourhood_error(actual: np.ndarray, reference: np.ndarray, k: int) -> np
     produces values between neighbouring reference values, which this accepts; on flat regions
     the range is a single value and the test is as strict as a plain difference.
     """
-    lo, hi = _window(reference, k, np.minimum), _window(reference, k, np.maximum)
-    return np.maximum(np.maximum(lo - actual, actual - hi), 0.0).max(axis=2)
+    return _outside(_planes(actual), *_reference(reference).ranges(k))
 
 
 def local_max(x: np.ndarray, k: int) -> np.ndarray:
@@ -91,17 +164,20 @@ def energy(actual: np.ndarray, reference: np.ndarray, share: float = 5.0) -> dic
     Each is (Σ yours − Σ reference) / Σ reference, per channel, then the channel of largest
     magnitude: signed, negative where yours holds less light. NaN/Inf pixels count as black.
     """
-    a = np.asarray(actual, dtype=np.float64)[..., :3].reshape(-1, 3)
-    a = np.where(np.isfinite(a).all(axis=1, keepdims=True), a, 0.0)
-    r = np.asarray(reference, dtype=np.float64)[..., :3].reshape(-1, 3)
-    covered = r.max(axis=1) > 0
-    if not covered.any():
+    a = _planes(actual)
+    return _energy(np.where(np.isfinite(a).all(axis=0), a, 0.0), _reference(reference), share)
+
+
+def _energy(a: np.ndarray, ref: _Reference, share: float) -> dict:
+    """:func:`energy` of the finite planes ``a`` against a reference's."""
+    top = ref.brightest(share)
+    if top is None:
         return {}
-    n = max(1, int(np.ceil(share / 100 * covered.sum())))
-    top_a = np.argpartition(a.sum(axis=1), a.shape[0] - n)[-n:]
-    top_r = np.argpartition(r.sum(axis=1), r.shape[0] - n)[-n:]
-    hl_a, hl_r, all_a, all_r = a[top_a].sum(axis=0), r[top_r].sum(axis=0), a.sum(axis=0), \
-        r.sum(axis=0)
+    n, hl_r = top
+    flat = a.reshape(a.shape[0], -1)
+    lum = flat.sum(axis=0)
+    top_a = np.argpartition(lum, lum.shape[0] - n)[-n:]
+    hl_a, all_a, all_r = flat[:, top_a].sum(axis=1), flat.sum(axis=1), ref.total
     e_hl, c_hl, i_hl = _relative(hl_a, hl_r)
     e_obj, c_obj, _ = _relative(all_a, all_r)
     # the rest of the image, beside its brightest pixels, in the highlight's channel: whether the
@@ -150,22 +226,28 @@ def energy_failures(e: dict, tol: dict) -> list[str]:
     return msgs
 
 
-_DISPLAYS: dict = {}     # id -> (read-only image, its display): the references of a process
+_DISPLAYS: dict = {}     # id -> (read-only image, its display codes): the references of a process
 
 
-def display(img: np.ndarray) -> np.ndarray:
-    """What the student sees: sRGB-encoded, clamped, as float32 in [0, 1]. A read-only image
-    (a loaded reference: every check's pictures show it) is encoded once per process."""
+def display_codes(img) -> np.ndarray:
+    """What the student sees, as 8-bit sRGB codes (H, W, 3): clamped, encoded. A read-only image
+    (a loaded reference: every check's pictures show it) is encoded once per process; every
+    caller gets its own writable array."""
     from ..engine.images import encode_srgb
     hit = _DISPLAYS.get(id(img))
     if hit is not None and hit[0] is img:
-        return hit[1].copy()                # the caller's own (FLIP wants a writable array)
-    out = encode_srgb(img[..., :3]).astype(np.float32) / 255
+        return hit[1].copy()
+    out = encode_srgb(np.asarray(img)[..., :3])
     if isinstance(img, np.ndarray) and not img.flags.writeable:
         if len(_DISPLAYS) >= 64:
             _DISPLAYS.clear()
         _DISPLAYS[id(img)] = (img, out.copy())
     return out
+
+
+def display(img: np.ndarray) -> np.ndarray:
+    """:func:`display_codes` as float32 in [0, 1] (FLIP's input)."""
+    return display_codes(img).astype(np.float32) / 255
 
 
 def flip_error(a_display: np.ndarray, r_display: np.ndarray):
@@ -182,23 +264,25 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
             with_flip: bool = True) -> ImageResult:
     """Compare two (H, W, >=3) linear images; ``aux`` holds per-pixel (n·l, n·v, coverage), or
     is a function that makes it (called only if the image fails and needs a diagnosis)."""
-    a = np.asarray(actual, dtype=np.float64)[..., :3]
-    r = np.asarray(reference, dtype=np.float64)[..., :3]
-    if a.shape != r.shape:
-        return ImageResult("fail", {"shape": list(a.shape)}, [
-            f"your image is {a.shape[1]}×{a.shape[0]} but the reference is "
-            f"{r.shape[1]}×{r.shape[0]}: render at the scene's [output] size"])
-    bad = ~np.isfinite(a).all(axis=2)
+    sa, sr = np.shape(actual)[:2] + np.shape(actual)[2:3], np.shape(reference)
+    sa, sr = sa[:2] + (min(sa[2], 3),), sr[:2] + (min(sr[2], 3),)
+    if sa != sr:
+        return ImageResult("fail", {"shape": list(sa)}, [
+            f"your image is {sa[1]}×{sa[0]} but the reference is "
+            f"{sr[1]}×{sr[0]}: render at the scene's [output] size"])
+    ref = _reference(reference)
+    a = _planes(actual)
+    bad = ~np.isfinite(a).all(axis=0)
     good = ~bad
-    a_f = np.where(bad[..., None], 0.0, a)
-    direct = np.abs(a_f - r).max(axis=2)
+    a_f = np.where(bad, 0.0, a)
+    direct = np.abs(a_f - ref.planes).max(axis=0)
     k = int(tol.get("neighbourhood", 1))
     relative = bool(tol.get("relative", False))
-    err = neighbourhood_error(a_f, r, k)
+    err = _outside(a_f, *ref.ranges(k))
     if relative:
         # HDR images (a sun of 500 beside a sky of 1): errors relative to the brightest reference
         # value nearby, absolute where the reference is below 1
-        err = err / np.maximum(local_max(r.max(axis=2), k), 1.0)
+        err = err / np.maximum(ref.local_peak(k), 1.0)
     # The deciding error and its pixel, over the finite pixels (NaN/Inf ones are counted apart):
     # the printed max, its pixel and the hint's "largest difference" are this one number.
     iy, ix = np.unravel_index(int(np.argmax(np.where(good, err, -np.inf))), err.shape)
@@ -206,7 +290,7 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
     err[bad] = np.inf
     over_fail = float((err > tol["fail"]).mean() * 100)
     over_warn = float((err > tol["warn"]).mean() * 100)
-    energy_figs = energy(a_f, r, float(tol.get("energy_highlight_percent", 5.0)))
+    energy_figs = _energy(a_f, ref, float(tol.get("energy_highlight_percent", 5.0)))
     energy_msgs = energy_failures(energy_figs, tol)
     figures = {
         "mean": float(direct[good].mean()) if good.any() else float("inf"),
@@ -230,11 +314,13 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
         status = "pass"
     hints = []
     if status == "fail":
-        hints = energy_msgs + diagnose(a, r, err, tol, aux() if callable(aux) else aux,
+        r = np.moveaxis(ref.planes, 0, -1).astype(np.float64)
+        hints = energy_msgs + diagnose(np.moveaxis(a, 0, -1), r, err, tol,
+                                       aux() if callable(aux) else aux,
                                        at=(int(ix), int(iy)), energy_figs=energy_figs)
     res = ImageResult(status, figures, hints, err)
     if with_flip:
-        attach_flip(res, a_f, r)
+        attach_flip(res, actual, reference)
     return res
 
 

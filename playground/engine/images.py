@@ -85,7 +85,8 @@ def write(path, image, half: bool = True, encoded: bool = False,
     """Write by extension: .exr (half float unless half=False, zip), .hdr (float), .png (8-bit sRGB).
 
     ``encoded=True`` writes a PNG's values as display code values in [0, 1] without sRGB encoding
-    (for pictures that are already display-referred, such as colour-mapped error maps).
+    (for pictures that are already display-referred, such as colour-mapped error maps), or as
+    8-bit codes as they are when the array is uint8.
 
     The file is written next to its final name and renamed, so a failed write never destroys an
     existing file. ``keep_identical``: an existing PNG whose pixels equal the new ones is left as
@@ -93,14 +94,16 @@ def write(path, image, half: bool = True, encoded: bool = False,
     """
     oiio = _oiio()
     path = Path(path)
-    a = np.asarray(image, dtype=np.float32)
+    ext = path.suffix.lower()
+    codes = encoded and ext == ".png" and np.asarray(image).dtype == np.uint8
+    a = np.asarray(image, dtype=np.uint8 if codes else np.float32)
     if a.ndim == 2:
         a = a[:, :, None]
-    ext = path.suffix.lower()
     if ext == ".png":
         # Slides want opaque pictures; renders are already black where alpha is 0.
         rgb = a[..., :3] if a.shape[2] >= 3 else a
-        data = (np.round(np.clip(rgb, 0, 1) * 255).astype(np.uint8) if encoded
+        data = (np.ascontiguousarray(rgb) if codes else
+                np.round(np.clip(rgb, 0, 1) * 255).astype(np.uint8) if encoded
                 else encode_srgb(rgb))
         fmt = oiio.UINT8
     elif ext in (".exr", ".hdr"):
