@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from playground.engine import render as rnd
+from playground.engine.scenesetup import setup
 
 WALLPAPER_SIZE = 128
 PROBE_HEIGHT_SHAPE = (48, 80)            # rows, columns: neither square nor a power of two
@@ -78,7 +78,7 @@ def drawn_uv_scale(scene) -> tuple[float, float]:
 def mesh_arrays(scene):
     """(positions, normals, uvs, faces) of the scene's mesh, its UVs scaled as the scene draws
     them (a negative scale mirrors)."""
-    m = rnd.setup(scene).mesh
+    m = setup(scene).mesh
     return (m.positions.copy(), m.normals.copy(), m.uvs * np.asarray(drawn_uv_scale(scene)),
             m.faces.astype(np.int64))
 

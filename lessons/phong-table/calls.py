@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from playground.engine import render as rnd
+from playground.engine.scenesetup import setup
 from playground.engine.camera import normalize
 
 PROBE_SIZE = 256
@@ -88,7 +88,7 @@ def compute(student, scene, call):
                 call(f"probe/texcoords/{model}/{i}", "phong", "texcoords", n, light.copy(), v,
                      model)
     if scene.render.get("path") == "vertex":
-        s = rnd.setup(scene)
+        s = setup(scene)
         call(f"{scene.name}/texcoords", "phong", "texcoords", s.mesh.normals.copy(),
              s.lights[0].direction.copy(), s.camera.view_dir(s.mesh.positions),
              scene.material.get("model", "phong"))

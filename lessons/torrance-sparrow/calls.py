@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from playground.engine import render as rnd
+from playground.engine.scenesetup import setup
 from playground.engine.camera import normalize
 
 PROBE_SIZE = 256
@@ -127,6 +127,6 @@ def compute(student, scene, call):
             n, _, v, scale = probe_inputs(light)
             call(f"probe/texcoords/{i}", "ts", "texcoords", n * scale, light.copy(), v)
     if uses_vertex_coords(scene):              # only the 1999 paths need per-vertex coordinates
-        s = rnd.setup(scene)
+        s = setup(scene)
         call(f"{scene.name}/texcoords", "ts", "texcoords", s.mesh.normals.copy(),
              s.lights[0].direction.copy(), s.camera.view_dir(s.mesh.positions))

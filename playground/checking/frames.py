@@ -26,28 +26,42 @@ class FrameError(ValueError):
     pass
 
 
-def write(stream, header: dict, payload: bytes = b"") -> None:
+def write(stream, header: dict, payload=b"") -> None:
     data = json.dumps(header).encode()
-    stream.write(struct.pack(">I", len(data)) + data)
-    if payload:
-        stream.write(payload)
+    _write_all(stream, struct.pack(">I", len(data)) + data)
+    if len(payload):
+        _write_all(stream, payload)
+
+
+def _write_all(stream, data) -> None:
+    """Every byte of ``data``: an unbuffered pipe may take fewer than asked in one write."""
+    view = memoryview(data).cast("B")
+    while len(view):
+        view = view[stream.write(view):]
 
 
 def write_array(stream, header: dict, arr) -> None:
     import numpy as np
-    a = np.ascontiguousarray(arr)
+    a = np.asarray(arr, order="C")          # C order; a 0-d array stays 0-d
+    # the array's own bytes, not a copy of them (tobytes): a 1001² table is 8 MB
     write(stream, dict(header, dtype=a.dtype.str, shape=list(a.shape), nbytes=int(a.nbytes)),
-          a.tobytes())
+          a.reshape(-1).view(np.uint8) if a.size else b"")
 
 
 def _exactly(stream, n: int) -> bytes | None:
-    out = bytearray()
-    while len(out) < n:
-        chunk = stream.read(min(n - len(out), 1 << 20))
-        if not chunk:
+    buf = _into(stream, bytearray(n))
+    return None if buf is None else bytes(buf)
+
+
+def _into(stream, buf):
+    """Fill the writable buffer ``buf`` from the (blocking) stream; None if it ends first."""
+    view, got = memoryview(buf), 0
+    while got < len(buf):
+        n = stream.readinto(view[got:got + (1 << 20)])
+        if not n:
             return None
-        out += chunk
-    return bytes(out)
+        got += n
+    return buf
 
 
 def read(stream, max_array: int = MAX_ARRAY):
@@ -78,10 +92,12 @@ def read(stream, max_array: int = MAX_ARRAY):
     dt = np.dtype(dtype)
     if int(np.prod(shape, dtype=np.int64)) * dt.itemsize != nbytes:
         raise FrameError("an array frame whose shape does not match its size")
-    payload = _exactly(stream, nbytes)
+    # read in place, no copy of the bytes; np.empty, not bytearray: no page is touched before
+    # its bytes arrive, however large the header says the array is
+    payload = _into(stream, np.empty(nbytes, dtype=np.uint8))
     if payload is None:
         raise FrameError("the stream ended inside an array")
-    return header, np.frombuffer(payload, dtype=dt).reshape(shape).copy()
+    return header, payload.view(dt).reshape(shape)
 
 
 def _well_formed(header: dict) -> bool:

@@ -125,7 +125,9 @@ def write(path, image, half: bool = True, encoded: bool = False,
     if ext == ".exr":
         spec.attribute("compression", "zip")
     if ext == ".png":
-        spec.attribute("oiio:ColorSpace", "sRGB")
+        # no "oiio:ColorSpace" = "sRGB": naming it makes OpenImageIO 3 load its colour
+        # configuration, 45 ms a process (a tenth of a check), and adds nothing: it writes an
+        # 8-bit PNG's sRGB chunk by default, and a PNG without one is sRGB to every reader
         spec.attribute("png:compressionLevel", 1)    # pictures for people: speed over bytes
         spec.attribute("png:filter", 16)     # "sub" alone: half the time of choosing per row,
         #                                      the same bytes within 5 % on the check's pictures

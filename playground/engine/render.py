@@ -3,63 +3,14 @@ and the checker's auxiliary buffer. Lessons build their own passes on top (see l
 """
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from . import camera as cam
 from . import geometry
 from .passes import Geometry, Pass, Pipeline, Source, Target, run
-
-_MESHES: dict = {}
-
-
-@dataclass
-class SceneSetup:
-    mesh: geometry.Mesh
-    camera: cam.Camera
-    lights: list
-    exact_sphere: tuple = (0.0, 0.0, 0.0, 0.0)   # centre, radius: [mesh] normals = "exact"
-
-    def uniforms(self) -> dict:
-        """The uniforms every pipeline of the playground understands."""
-        light = self.lights[0] if self.lights else cam.DirectionalLight(np.array([0, 0, 1.0]),
-                                                                        np.zeros(3))
-        return {"u_view_projection": self.camera.view_projection, "u_view": self.camera.view,
-                "u_eye": self.camera.eye,
-                "u_forward": self.camera.forward, "u_orthographic": int(self.camera.orthographic),
-                "u_light_dir": light.direction, "u_light_color": light.color,
-                "u_exact_sphere": self.exact_sphere}
-
-    def constants(self) -> dict:
-        """The uniforms of glsl_fixed/surface.glsl that a scene fixes, for
-        ``Pipeline.specialised``: a pipeline made for this scene has no branch on them."""
-        u = self.uniforms()
-        return {k: u[k] for k in ("u_orthographic", "u_exact_sphere")}
-
-
-def setup(scene) -> SceneSetup:
-    """Mesh (cached per mesh spec: several scenes share one), camera and lights of a scene."""
-    key = json.dumps(scene.mesh, sort_keys=True)
-    if key not in _MESHES:
-        base = scene.path.parent if scene.path else None
-        _MESHES[key] = geometry.build(scene.mesh, base)
-    return SceneSetup(_MESHES[key], cam.from_spec(scene.camera, scene.width, scene.height),
-                      cam.lights_from_spec(scene.lights), _exact_sphere(scene))
-
-
-def _exact_sphere(scene) -> tuple:
-    """(centre, radius) for glsl_fixed/surface.glsl where a sphere scene asks for exact normals."""
-    mesh = scene.mesh
-    if mesh.get("kind") != "sphere" or mesh.get("normals", "interpolated") != "exact":
-        return (0.0, 0.0, 0.0, 0.0)
-    if mesh.get("instances"):
-        raise ValueError(f"{scene.path or scene.name}: [mesh] normals = \"exact\" is for one "
-                         "sphere; remove instances or the exact normals")
-    return (0.0, 0.0, 0.0, float(mesh.get("radius", 1.0)))
-
+# a scene's mesh, camera and lights live where no GL is imported (the student's child needs them)
+from .scenesetup import SceneSetup, setup  # noqa: F401
 
 _GPU_MESHES: dict = {}
 
