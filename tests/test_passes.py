@@ -93,6 +93,29 @@ def test_uint8_texture_quantises_like_hardware(ctx):
     np.testing.assert_allclose(t.read()[0, :, 0], expect, atol=1e-6)
 
 
+@pytest.mark.parametrize("precision", ["float32", "float16", "uint8"])
+@pytest.mark.parametrize("dtype", [np.float64, np.float32, np.float16])
+@pytest.mark.parametrize("channels", [1, 3, 4])
+def test_texels_are_the_float64_values_stored_once(ctx, precision, dtype, channels):
+    """What a texture stores, read back from GL: each value as float64 would be converted to
+    the precision (8-bit: round(clamp(v) · 255), halfway values included), whatever the input's
+    float type; RGB gets an alpha of 1."""
+    rng = np.random.default_rng(channels)
+    a = (rng.random((5, 7, channels)) * 1.4 - 0.2).astype(dtype)
+    a.flat[:4] = [0.5 / 255, 127.5 / 255, 1.0, 0.0]
+    tex = Texture(a, precision=precision)
+    got = np.frombuffer(tex.gl.read(), {"float32": np.float32, "float16": np.float16,
+                                        "uint8": np.uint8}[precision])
+    got = got.reshape(5, 7, 4 if channels == 3 else channels)[::-1]        # GL rows: bottom first
+    v = np.asarray(a, dtype=np.float64)
+    want = np.round(np.clip(v, 0, 1) * 255).astype(np.uint8) if precision == "uint8" else \
+        v.astype(np.float16 if precision == "float16" else np.float32)
+    np.testing.assert_array_equal(got[..., :channels], want)
+    if channels == 3:
+        assert (got[..., 3] == (255 if precision == "uint8" else 1.0)).all()
+    tex.release()
+
+
 @pytest.mark.parametrize("line", [3, 5])
 def test_shader_error_names_file_and_line(ctx, line):
     body = ["vec3 shade(vec3 n) {", "    float x = 1.0;", "    return vec3(x);", "}", ""]

@@ -9,6 +9,8 @@ axes not orthogonal on the surface), and a non-square height field at a strength
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from playground.engine.scenesetup import setup
@@ -21,7 +23,13 @@ PROBE_STRENGTH = 3.7
 def wallpaper(size: int = WALLPAPER_SIZE, scale=(1.0, 1.0)) -> np.ndarray:
     """The playground's procedural wallpaper height field, (size, size) in [0, 1], top row first
     and periodic in both directions: a lattice of rounded diamonds over raised stripes with smooth
-    edges and a fine ripple, so that its normals lean every way and change at several scales."""
+    edges and a fine ripple, so that its normals lean every way and change at several scales.
+    Made once a process (every scene and check asks for it): each caller gets its own copy."""
+    return _wallpaper(int(size)).copy()
+
+
+@functools.lru_cache(maxsize=4)
+def _wallpaper(size: int) -> np.ndarray:
     v, u = np.meshgrid((np.arange(size)[::-1] + 0.5) / size, (np.arange(size) + 0.5) / size,
                        indexing="ij")
     a, b = 2 * np.pi * 4 * (u + v), 2 * np.pi * 4 * (u - v)

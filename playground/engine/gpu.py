@@ -5,6 +5,7 @@ for it, and created once because context creation dominates a cold ``check`` on 
 """
 from __future__ import annotations
 
+import ctypes
 import ctypes.util
 import os
 import re
@@ -96,12 +97,27 @@ def gl_function(name: str, *argtypes):
     fn = _GL_FUNCTIONS.get(name)
     if fn is None:
         context()
-        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so.1")
-        egl.eglGetProcAddress.restype = ctypes.c_void_p
-        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
-        address = egl.eglGetProcAddress(name.encode())
+        address = _egl().eglGetProcAddress(name.encode())
         if not address:
             raise GPUError(f"the GL driver has no {name} (OpenGL 3.3 requires it)")
         fn = _GL_FUNCTIONS[name] = ctypes.CFUNCTYPE(None, *argtypes)(address)
     return fn
 
+
+
+_EGL: list = []
+
+
+def _egl():
+    """libEGL as ctypes sees it, loaded once: by its soname, which the context has loaded
+    already; ``find_library`` only where that fails (it runs ldconfig in a subprocess: 4 ms a
+    call, three calls in a check before this was kept)."""
+    if not _EGL:
+        try:
+            egl = ctypes.CDLL("libEGL.so.1")
+        except OSError:
+            egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so")
+        egl.eglGetProcAddress.restype = ctypes.c_void_p
+        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+        _EGL.append(egl)
+    return _EGL[0]

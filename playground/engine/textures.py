@@ -19,11 +19,26 @@ def _texels(a: np.ndarray, precision: str) -> np.ndarray:
     RGBA regardless."""
     if precision not in _DTYPES:
         raise ValueError(f"precision must be one of {sorted(_DTYPES)}, got {precision!r}")
-    if a.shape[-1] == 3:
-        a = np.concatenate([a, np.ones(a.shape[:-1] + (1,), dtype=a.dtype)], axis=-1)
+    c = a.shape[-1]
+    # one array written in place: no concatenated copy, no second conversion
+    out = np.empty(a.shape[:-1] + (4 if c == 3 else c,),
+                   {"uint8": np.uint8, "float16": np.float16, "float32": np.float32}[precision])
     if precision == "uint8":
-        return np.ascontiguousarray(np.round(np.clip(a, 0.0, 1.0) * 255.0).astype(np.uint8))
-    return np.ascontiguousarray(a, dtype=np.float16 if precision == "float16" else np.float32)
+        out[..., :c] = np.round(np.clip(np.asarray(a, dtype=np.float64), 0.0, 1.0) * 255.0)
+    else:
+        out[..., :c] = a
+    if c == 3:
+        out[..., 3] = 255 if precision == "uint8" else 1.0
+    return out
+
+
+def _values(array, exact: bool) -> np.ndarray:
+    """A texture's values as given (float32 stays float32: converting it to float64 and back
+    changes nothing), or in float64 where texels are computed from them (``exact``: 8-bit
+    rounding, mip levels' means)."""
+    a = np.asarray(array)
+    return a if not exact and a.dtype in (np.float32, np.float16) else \
+        np.asarray(a, dtype=np.float64)
 
 
 class Texture:
@@ -37,7 +52,7 @@ class Texture:
     """
 
     def __init__(self, array, precision: str = "float32", mipmaps: bool = False):
-        a = np.asarray(array, dtype=np.float64)
+        a = _values(array, mipmaps or precision == "uint8")
         if a.ndim == 1:
             a = a[None, :]
         if a.ndim == 2:
@@ -47,7 +62,7 @@ class Texture:
         data = _texels(a[::-1], precision)
         self.shape, self.precision = a.shape, precision
         self.nbytes = data.nbytes
-        self.gl = gpu.context().texture((a.shape[1], a.shape[0]), data.shape[2], data.tobytes(),
+        self.gl = gpu.context().texture((a.shape[1], a.shape[0]), data.shape[2], data,
                                         dtype=_DTYPES[precision])
         _made(self)
         if mipmaps:
@@ -118,7 +133,7 @@ class TextureArray:
     and ``mipmaps`` as for :class:`Texture`."""
 
     def __init__(self, layers, precision: str = "float32", mipmaps: bool = False):
-        a = np.asarray(layers, dtype=np.float64)
+        a = _values(layers, mipmaps or precision == "uint8")
         a = a[..., None] if a.ndim == 3 else a
         if a.ndim != 4 or not 1 <= a.shape[3] <= 4:
             raise ValueError(f"texture array data must be (L, H, W[, 1..4]), got shape "
@@ -129,7 +144,7 @@ class TextureArray:
                              f"{w} × {h}")
         data = _texels(a[:, ::-1], precision)
         self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes
-        self.gl = gpu.context().texture_array((w, h, a.shape[0]), data.shape[3], data.tobytes(),
+        self.gl = gpu.context().texture_array((w, h, a.shape[0]), data.shape[3], data,
                                               dtype=_DTYPES[precision])
         _made(self)
         if mipmaps:
@@ -153,7 +168,7 @@ class CubeTexture:
         data = _texels(a, precision)
         self.shape, self.precision, self.nbytes = a.shape, precision, data.nbytes
         self.gl = gpu.context().texture_cube((a.shape[2], a.shape[1]), data.shape[3],
-                                             data.tobytes(), dtype=_DTYPES[precision])
+                                             data, dtype=_DTYPES[precision])
         _made(self)
 
     def release(self):
