@@ -98,6 +98,21 @@ def test_t2_is_finite_at_grazing_view():
     assert limit.max() > 1.0            # what an 8-bit table cannot hold
 
 
+def test_t2_on_a_grid_is_the_closed_form_at_every_entry():
+    """T2 of a column of cos α and a row of cos β (a table, made as one division) is the
+    closed form G1(α)/(π (cos β (1 − k) + k)) entry by entry, +0 where either cosine is not
+    positive, exactly as the same function of full arrays."""
+    c = np.linspace(-0.2, 1.0, 37)
+    grid = brdf.t2(c[:, None], c[None, :], 0.23)
+    a, b = np.meshgrid(c, c, indexing="ij")
+    np.testing.assert_array_equal(grid, brdf.t2(a, b, 0.23))
+    k = 0.23 * np.sqrt(2 / np.pi)
+    want = np.where((a > 0) & (b > 0), np.clip(a, 0, 1) / (np.clip(a, 0, 1) * (1 - k) + k)
+                    / (np.pi * (b * (1 - k) + k)), 0.0)
+    np.testing.assert_allclose(grid, want, rtol=1e-14, atol=0)
+    assert not np.signbit(grid).any()
+
+
 def test_pi_form_is_four_times_modern():
     n = np.tile([0.0, 0.0, 1.0], (500, 1))
     l, v = hemisphere(500), hemisphere(500)

@@ -55,8 +55,11 @@ def _table_messages(ctx, which, key, args, truth_fn, mistakes) -> list[str]:
                 "the scenes and its probes need."]
     size = t.shape[0]                                   # a finer table is judged as it is
     truth = truth_fn(size)
+    diff = np.abs(t - truth)
+    if diff.max() <= TABLE_RTOL:        # within the tolerance's floor everywhere: a 1001² table
+        return []                       # passes without two more arrays its size
     tol = TABLE_RTOL * np.maximum(1.0, np.abs(truth))
-    err = np.abs(t - truth) / tol                       # in tolerances, per entry
+    err = diff / tol                                    # in tolerances, per entry
     if err.max() <= 1:
         return []
     preds = {hint: [np.asarray(p) / tol for p in (pred if isinstance(pred, list) else [pred])]

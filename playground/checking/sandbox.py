@@ -59,6 +59,8 @@ class StudentRun:
         h = head[0]
         run = cls(errors=dict(h["errors"]), fatal=h["fatal"], log=h["log"], seconds=h["seconds"])
         while (f := frames.read(stream)) is not None and f[0].get("event") == "output":
+            if f[1] is not None:
+                f[1].setflags(write=False)
             run.outputs[f[0]["key"]] = f[1]
         return run
 
@@ -353,6 +355,7 @@ def wait(h: Handle) -> StudentRun:
             pending = rec
         elif event == "done":
             if arr is not None:
+                arr.setflags(write=False)    # shared by every check that reads it, unchanged
                 run.outputs[rec["key"]] = arr
             else:
                 call = pending["call"] if pending else rec["key"]

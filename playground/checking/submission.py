@@ -157,7 +157,7 @@ class Context:
         if a.size > max_entries:
             raise StudentError(f"{what} has {a.size} entries, more than the {max_entries} a "
                                "texture here may hold; return a smaller array.")
-        a = a.astype(np.float64)
+        a = a.astype(np.float64, copy=False)     # the student's (read-only) float64 as it is
         if not np.isfinite(a).all():
             i = int(np.argmin(np.isfinite(a).reshape(len(a), -1).all(axis=1)))
             raise StudentError(f"{what} contains NaN or Inf (first at index {i}): look for a "

@@ -206,12 +206,13 @@ def t2(cos_alpha, cos_beta, m):
     small m, which an 8-bit table cannot hold."""
     a = np.asarray(cos_alpha, dtype=np.float64)
     b = np.asarray(cos_beta, dtype=np.float64)
-    ok = (a > 0.0) & (b > 0.0)
     k = smith_schlick_k(m)
-    bb = np.where(ok, b, 1.0)
-    # G1(β)/cos β written without the division by cos β, so cos β → 0 is exact
-    val = smith_schlick_g1(a, m) / (np.pi * (bb * (1.0 - k) + k))
-    return np.where(ok, val, 0.0)
+    # G1(β)/cos β written without the division by cos β, so cos β → 0 is exact. Each factor
+    # on its own argument's shape, 0 (an infinite denominator) where its cosine is not
+    # positive: a table on a grid (a column of cos α, a row of cos β) is one division
+    g1 = np.where(a > 0.0, smith_schlick_g1(a, m), 0.0)
+    den = np.where(b > 0.0, np.pi * (b * (1.0 - k) + k), np.inf)
+    return g1 / den
 
 
 def cosines(n, l, v):
