@@ -333,3 +333,28 @@ def test_renormalised_after_mip_mapping():
 def references_of(name):
     from playground.checking import references
     return references.load(LESSON)[name]
+
+
+def test_the_scenes_tables_kept_on_disk_are_the_truths_and_a_recording_asks_the_truth(
+        tmp_path, monkeypatch):
+    """passes._pixel_tables keeps truth.pixel_tables on disk: the same float64 values, from a
+    fresh process's disk as from memory; while a student pack's answers are recorded it calls
+    the truth itself, so the pack holds the answer."""
+    from playground.checking import answers
+    from playground.engine import cache, scenesetup
+    monkeypatch.setenv("PLAYGROUND_CACHE", str(tmp_path))
+    passes, truth = LESSON.module("passes"), LESSON.module("truth")
+    sc = LESSON.scene(LESSON.scenes[1])
+    s = scenesetup.setup(sc)
+    args = (dict(sc.material), s.lights[0].direction, s.lights[0].color, s.camera.view_dir(),
+            int(sc.table.get("size", 256)))
+    want = truth.pixel_tables(*args)
+    for _ in ("computed and written", "read from the disk"):
+        cache._MEMORY.clear()
+        got = passes._pixel_tables(*args)
+        for w, g in zip(want, got):
+            np.testing.assert_array_equal(np.asarray(w, dtype=np.float64).reshape(g.shape), g)
+    assert list(tmp_path.glob("normal-maps-tables/*.npy"))
+    with answers.recording() as rec:
+        passes._pixel_tables(*args)
+    assert any("pixel_tables" in k for k in rec.calls)

@@ -10,8 +10,9 @@ from typing import Annotated, Literal
 
 import numpy as np
 
+from playground.checking import answers
 from playground.checking.submission import StudentError, render_view
-from playground.engine import images, schema
+from playground.engine import cache, images, schema
 from playground.engine import render as rnd
 from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, kept, run
 
@@ -90,6 +91,23 @@ def colour_matrix(l, v, size) -> np.ndarray:
     return m
 
 
+def _pixel_tables(material, light, light_color, view, size) -> tuple:
+    """:func:`truth.pixel_tables`, kept on disk (3–9 ms a scene in float64, 0.5 ms to read):
+    A and C stacked with B as one more row, (2 size + 1, size, 3), keyed by the arguments and
+    the code that makes them. Recording a student pack's answers asks the truth itself."""
+    args = (material, light, light_color, view, size)
+    if answers.is_recording():
+        return pixel_tables(*args)
+    from . import truth
+    key = {"args": json.dumps([material, *(np.asarray(x, float).tolist() for x in args[1:4]),
+                               size], sort_keys=True, default=float),
+           # the truth and the BRDFs it imports (a student pack's truth is a stub: itself)
+           "code": cache.code_digest(truth, *filter(None, [getattr(truth, "brdf", None)]))}
+    packed = cache.cached("normal-maps-tables", key, lambda: np.concatenate(
+        [np.asarray(t, dtype=np.float64).reshape(-1, size, 3) for t in pixel_tables(*args)]))
+    return packed[:size], packed[size:2 * size], packed[2 * size]
+
+
 def tables(scene, s) -> tuple:
     """The scene's tables as textures (A, C, B) and its colour matrix: (A, C, B, matrix)."""
     size = int(scene.table.get("size", 256))
@@ -98,7 +116,7 @@ def tables(scene, s) -> tuple:
                          "direction (a distant viewer): use [camera] projection = "
                          "\"orthographic\".")
     light, view = s.lights[0], s.camera.view_dir()
-    a, c, b = pixel_tables(dict(scene.material), light.direction, light.color, view, size)
+    a, c, b = _pixel_tables(dict(scene.material), light.direction, light.color, view, size)
     # rows of A and C index n·l and run with t0: GL row r is the uploaded array's row H-1-r
     return (Texture(a[::-1]), Texture(c[::-1]), Texture(b[None]),
             colour_matrix(light.direction, view, size))

@@ -88,7 +88,8 @@ def tangent_defined(positions, normals, uvs, faces):
     across = t - np.sum(t * n, -1, keepdims=True) * n
     side = np.abs(np.sum(np.cross(n, _unit(across)) * b, -1))
     # and not where the faces' dP/du vanish (a pole's): 1e-6 of the mesh's typical length
-    floor = 1e-6 * np.median(size, axis=0)
+    # (the mean: np.median's first call imports numpy.ma, 15 ms of a check)
+    floor = 1e-6 * np.mean(size, axis=0)
     return (np.linalg.norm(across, axis=-1) > 0.5 * np.maximum(size[:, 0], floor[0])) & \
         (side > 0.5 * np.maximum(size[:, 1], floor[1]))
 

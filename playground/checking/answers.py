@@ -245,6 +245,12 @@ class recording:
         return False
 
 
+def is_recording() -> bool:
+    """Whether answers are being recorded now: a cache in front of a recorded truth function
+    must then call it (an answer taken from the cache would be missing from the pack)."""
+    return _state.recorder is not None
+
+
 # ---- replay --------------------------------------------------------------------------------------
 class Store:
     _loaded: dict = {}
