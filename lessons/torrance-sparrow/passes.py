@@ -90,7 +90,7 @@ def _scale(t, enabled):
     """Per-table scale factor: the power of two that brings the table into [0, 1] for 8 bits."""
     peak = float(t.max())
     s = 2.0 ** np.ceil(np.log2(peak)) if (enabled and peak > 1.0) else 1.0
-    return t / s, s
+    return (t / s if s != 1.0 else t), s      # unscaled: the table itself, not an 8 MB copy
 
 
 FF = (Source.fixed("lighting.glsl"), Source.fixed("transform.vert"))
