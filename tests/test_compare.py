@@ -170,14 +170,14 @@ def test_a_references_display_is_encoded_once_and_handed_out_as_a_copy():
     ref = np.random.default_rng(3).random((8, 8, 4)).astype(np.float32)
     ref.setflags(write=False)
     first = cmp.display(ref)
-    assert id(ref) in cmp._DISPLAYS and first.flags.writeable
+    assert id(ref) in cmp._REFERENCES and first.flags.writeable
     first[:] = 0.0
     again = cmp.display(ref)
     np.testing.assert_array_equal(again, cmp.display(ref.copy()))
     assert again.max() > 0 and again is not cmp.display(ref)
     writable = ref.copy()
     cmp.display(writable)
-    assert id(writable) not in cmp._DISPLAYS          # a student's render is never kept
+    assert id(writable) not in cmp._REFERENCES          # a student's render is never kept
 
 
 def test_a_references_comparison_parts_are_made_once_and_change_nothing():

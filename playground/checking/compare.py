@@ -11,6 +11,7 @@ the image's brightest pixels and in the whole image, each relative to the refere
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -59,11 +60,21 @@ class _Reference:
     (a whole course's references, planes and ranges: 37 MB)."""
 
     def __init__(self, img):
-        single = np.asarray(img).dtype in (np.float32, np.float16)
-        self.planes = _planes(img, np.float32 if single else np.float64)
-        self.flat = self.planes.reshape(self.planes.shape[0], -1)
-        self.total = self.flat.sum(axis=1, dtype=np.float64)
+        self.image = img
         self._memo: dict = {}
+
+    @functools.cached_property
+    def planes(self) -> np.ndarray:
+        single = np.asarray(self.image).dtype in (np.float32, np.float16)
+        return _planes(self.image, np.float32 if single else np.float64)
+
+    @functools.cached_property
+    def flat(self) -> np.ndarray:
+        return self.planes.reshape(self.planes.shape[0], -1)
+
+    @functools.cached_property
+    def total(self) -> np.ndarray:
+        return self.flat.sum(axis=1, dtype=np.float64)
 
     def _get(self, key, make):
         if key not in self._memo:
@@ -81,6 +92,15 @@ class _Reference:
     def local_peak(self, k: int) -> np.ndarray:
         return self._get(("local_peak", k), lambda: _window(self.peak(), k, np.maximum))
 
+    def display_codes(self) -> np.ndarray:
+        """The image as the student sees it (:func:`display_codes`); read-only."""
+        def make():
+            from ..engine.images import encode_srgb
+            out = encode_srgb(np.asarray(self.image)[..., :3])
+            out.setflags(write=False)
+            return out
+        return self._get("display", make)
+
     def brightest(self, share: float) -> tuple[int, np.ndarray] | None:
         """(N, the per-channel light of the N brightest pixels), N = ``share`` % of the object's
         pixels; None for a black reference."""
@@ -96,6 +116,7 @@ class _Reference:
 
 
 _REFERENCES: dict = {}   # id -> (read-only image, its _Reference): the references of a process
+#                          (their comparison parts and their displays: every check asks the same)
 
 
 def _reference(img) -> _Reference:
@@ -226,23 +247,11 @@ def energy_failures(e: dict, tol: dict) -> list[str]:
     return msgs
 
 
-_DISPLAYS: dict = {}     # id -> (read-only image, its display codes): the references of a process
-
-
 def display_codes(img) -> np.ndarray:
     """What the student sees, as 8-bit sRGB codes (H, W, 3): clamped, encoded. A read-only image
     (a loaded reference: every check's pictures show it) is encoded once per process; every
     caller gets its own writable array."""
-    from ..engine.images import encode_srgb
-    hit = _DISPLAYS.get(id(img))
-    if hit is not None and hit[0] is img:
-        return hit[1].copy()
-    out = encode_srgb(np.asarray(img)[..., :3])
-    if isinstance(img, np.ndarray) and not img.flags.writeable:
-        if len(_DISPLAYS) >= 64:
-            _DISPLAYS.clear()
-        _DISPLAYS[id(img)] = (img, out.copy())
-    return out
+    return _reference(img).display_codes().copy()
 
 
 def display(img: np.ndarray) -> np.ndarray:
