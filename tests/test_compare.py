@@ -213,7 +213,8 @@ def test_a_references_comparison_parts_are_made_once_and_change_nothing():
 def test_a_picture_made_of_codes_is_the_picture_made_of_floats(tmp_path):
     """The check's pictures are put together as 8-bit codes: the same pixels as composing the
     display floats and rounding at the end, and written to PNG as they are."""
-    from playground.checking.report import codes, side_by_side
+    from playground.checking.report import side_by_side
+    from playground.engine.images import codes
     from playground.engine import images
     rng = np.random.default_rng(9)
     panels = [("yours", rng.random((20, 16, 3))), ("error", rng.random((20, 24, 3)) * 1.2 - 0.1)]

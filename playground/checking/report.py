@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..engine import images
-from ..engine.images import colormap
+from ..engine.images import codes, colormap
 
 
 @functools.lru_cache(maxsize=64)        # the same few labels on every picture of a check
@@ -18,11 +18,6 @@ def _label(width: int, text: str) -> np.ndarray:
     label = np.asarray(buf.get_pixels(oiio.FLOAT)).reshape(18, width, 3)
     label.setflags(write=False)
     return label
-
-
-def codes(display: np.ndarray) -> np.ndarray:
-    """Display values in [0, 1] -> 8-bit codes, as a PNG of them stores them."""
-    return np.round(np.clip(display, 0, 1) * 255).astype(np.uint8)
 
 
 @functools.lru_cache(maxsize=64)

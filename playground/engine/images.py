@@ -77,7 +77,13 @@ def encode_srgb(linear) -> np.ndarray:
     enc = np.where(colour <= 0.0031308, 12.92 * colour,
                    1.055 * np.power(colour, 1 / 2.4, dtype=np.float32) - 0.055)
     px = np.concatenate([enc, a[..., enc.shape[2]:]], axis=2)   # alpha stays linear
-    return np.round(np.clip(px, 0, 1) * 255).astype(np.uint8)
+    return codes(px)
+
+
+def codes(display) -> np.ndarray:
+    """Display values in [0, 1] -> 8-bit codes (uint8), clamped and rounded, as a PNG stores
+    them."""
+    return np.round(np.clip(display, 0, 1) * 255).astype(np.uint8)
 
 
 def write(path, image, half: bool = True, encoded: bool = False,
@@ -95,15 +101,14 @@ def write(path, image, half: bool = True, encoded: bool = False,
     oiio = _oiio()
     path = Path(path)
     ext = path.suffix.lower()
-    codes = encoded and ext == ".png" and np.asarray(image).dtype == np.uint8
-    a = np.asarray(image, dtype=np.uint8 if codes else np.float32)
+    as_codes = encoded and ext == ".png" and np.asarray(image).dtype == np.uint8
+    a = np.asarray(image, dtype=np.uint8 if as_codes else np.float32)
     if a.ndim == 2:
         a = a[:, :, None]
     if ext == ".png":
         # Slides want opaque pictures; renders are already black where alpha is 0.
         rgb = a[..., :3] if a.shape[2] >= 3 else a
-        data = (np.ascontiguousarray(rgb) if codes else
-                np.round(np.clip(rgb, 0, 1) * 255).astype(np.uint8) if encoded
+        data = (np.ascontiguousarray(rgb) if as_codes else codes(rgb) if encoded
                 else encode_srgb(rgb))
         fmt = oiio.UINT8
     elif ext in (".exr", ".hdr"):
