@@ -48,11 +48,6 @@ def write_array(stream, header: dict, arr) -> None:
           a.reshape(-1).view(np.uint8) if a.size else b"")
 
 
-def _exactly(stream, n: int) -> bytes | None:
-    buf = _into(stream, bytearray(n))
-    return None if buf is None else bytes(buf)
-
-
 def _into(stream, buf):
     """Fill the writable buffer ``buf`` from the (blocking) stream; None if it ends first."""
     view, got = memoryview(buf), 0
@@ -66,13 +61,13 @@ def _into(stream, buf):
 
 def read(stream, max_array: int = MAX_ARRAY):
     """(header, array or None), or None at the end of the stream; FrameError if malformed."""
-    raw = _exactly(stream, 4)
+    raw = _into(stream, bytearray(4))
     if raw is None:
         return None
     (n,) = struct.unpack(">I", raw)
     if n > MAX_HEADER:
         raise FrameError(f"a header of {n} bytes")
-    data = _exactly(stream, n)
+    data = _into(stream, bytearray(n))
     if data is None:
         raise FrameError("the stream ended inside a header")
     try:

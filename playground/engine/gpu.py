@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import os
 import re
 
@@ -104,20 +105,15 @@ def gl_function(name: str, *argtypes):
     return fn
 
 
-
-_EGL: list = []
-
-
+@functools.lru_cache(maxsize=1)
 def _egl():
     """libEGL as ctypes sees it, loaded once: by its soname, which the context has loaded
     already; ``find_library`` only where that fails (it runs ldconfig in a subprocess: 4 ms a
     call, three calls in a check before this was kept)."""
-    if not _EGL:
-        try:
-            egl = ctypes.CDLL("libEGL.so.1")
-        except OSError:
-            egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so")
-        egl.eglGetProcAddress.restype = ctypes.c_void_p
-        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
-        _EGL.append(egl)
-    return _EGL[0]
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+    except OSError:
+        egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so")
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    return egl
