@@ -88,3 +88,23 @@ def test_the_reader_skips_what_is_not_a_result_and_drains_the_rest():
     records = reader.finish()
     assert [h["key"] for h, _ in records] == ["t"] and np.array_equal(records[0][1], np.ones(3))
     assert "could not be read" in reader.problem
+
+
+@pytest.mark.skipif(frames.F_SETPIPE_SZ is None, reason="pipe sizes are set on Linux only")
+def test_a_widened_pipe_holds_a_mebibyte_and_the_childs_results_pipe_is_one(monkeypatch, tmp_path):
+    import fcntl
+    r, w = os.pipe()
+    try:
+        assert fcntl.fcntl(w, fcntl.F_GETPIPE_SZ) < frames.PIPE_BYTES       # Linux's 64 KiB
+        frames.widen(w)
+        assert fcntl.fcntl(r, fcntl.F_GETPIPE_SZ) == frames.PIPE_BYTES      # the pipe's, both ends
+    finally:
+        os.close(r), os.close(w)
+    with open(tmp_path / "file", "wb") as f:
+        frames.widen(f.fileno())         # not a pipe: left as it is, no error
+    from playground.checking import lessons, sandbox
+    widened = []
+    monkeypatch.setattr(frames, "widen", lambda fd: widened.append(fcntl.fcntl(fd, fcntl.F_GETPIPE_SZ)))
+    lesson = lessons.get("phong-table")
+    run = sandbox.start_for(lesson, lesson.solution_dir, sandboxed=False).wait()
+    assert run.fatal is None and run.outputs and len(widened) == 1

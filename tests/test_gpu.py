@@ -32,6 +32,26 @@ def test_check_without_egl_is_one_paragraph_exit_2():
     assert r.stderr.count("\n") <= 1 and "tried moderngl backend 'egl'" in r.stderr
 
 
+def test_the_context_is_made_without_a_library_search_and_with_one_where_sonames_fail():
+    """No ldconfig subprocess (find_library) while the context is made; a system whose GL
+    libraries have other names still gets one, through glcontext's own search."""
+    spy = ("import subprocess; spawned = []; real = subprocess.Popen.__init__\n"
+           "def init(self, *a, **k): spawned.append(a[0]); real(self, *a, **k)\n"
+           "subprocess.Popen.__init__ = init\n"
+           "from playground.engine import gpu; gpu.context(); print(spawned)")
+    picky = ("import moderngl; real = moderngl.create_standalone_context\n"
+             "def make(**kw):\n"
+             "    if kw.get('libgl'): raise Exception('libGL.so.1 not loaded')\n"
+             "    return real(**kw)\n"
+             "moderngl.create_standalone_context = make\n"
+             "from playground.engine import gpu; print(gpu.context().info['GL_RENDERER'])")
+    run = [subprocess.run([sys.executable, "-c", c], capture_output=True, text=True, timeout=60)
+           for c in (spy, picky)]
+    assert [r.returncode for r in run] == [0, 0], [r.stderr for r in run]
+    assert run[0].stdout.strip() == "[]"
+    assert run[1].stdout.strip() == gpu.info()["renderer"]
+
+
 def test_quick_compiles_only_before_the_context_and_never_over_the_users_choice(monkeypatch):
     """GALLIVM_PERF=nopt is asked for before a context exists (the driver reads it then), a
     value the user set — empty too — is kept, and a process with a context is left alone."""

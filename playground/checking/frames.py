@@ -13,6 +13,11 @@ import re
 import struct
 import threading
 
+try:
+    from fcntl import F_SETPIPE_SZ, fcntl
+except ImportError:                   # not Linux: pipes keep their size
+    F_SETPIPE_SZ = None
+
 MAX_HEADER = 1 << 20
 MAX_ARRAY = 256 << 20             # bytes of one array (a 2^24-entry float64 table is 128 MiB)
 MAX_TOTAL = 1 << 30               # bytes of everything one child may hand back
@@ -22,8 +27,25 @@ _FIELDS = {"start": ("key", "call"), "done": ("key",), "error": ("key", "message
            "fatal": ("message",), "finished": ()}
 
 
+PIPE_BYTES = 1 << 20              # Linux's default cap for an unprivileged process (pipe-max-size)
+
+
 class FrameError(ValueError):
     pass
+
+
+def widen(fd: int) -> None:
+    """Give the pipe ``fd`` a 1 MiB buffer instead of 64 KiB. The reader is a thread that must
+    take the GIL back after every read, while the check's main thread imports, compiles and
+    draws: 16 MB of Torrance–Sparrow tables crossed in 256 such turns, each one holding the
+    student's child up, and in 16 now (a cold Torrance–Sparrow check 0.93× the time,
+    ``playground bench --check-latency --against``; with nothing else running, 1 MiB or 64 KiB
+    makes no difference). Where the size cannot be set, the pipe stays as it was."""
+    if F_SETPIPE_SZ is not None:
+        try:
+            fcntl(fd, F_SETPIPE_SZ, PIPE_BYTES)
+        except OSError:
+            pass
 
 
 def write(stream, header: dict, payload=b"") -> None:

@@ -248,6 +248,7 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
     argv = [sys.executable, "-m", "playground.checking.child", str(workdir / "job.json")] + \
         (["--hold"] if hold else [])
     results_r, results_w = os.pipe()
+    frames.widen(results_w)
     log_r, log_w = os.pipe()
     if sandboxed:
         ro = [workdir, lesson.path / "calls.py", lesson.path / "scenes",

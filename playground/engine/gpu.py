@@ -66,9 +66,15 @@ def context():
     else:
         import moderngl
         try:
-            _CTX = moderngl.create_standalone_context(backend="egl", require=330)
-        except Exception as exc:  # moderngl raises plain Exception with EGL codes
-            raise GPUError(_egl_diagnosis(exc)) from None
+            # the libraries by soname: left to itself, glcontext finds each with find_library,
+            # which runs ldconfig in a subprocess (5 ms of every check for the two)
+            _CTX = moderngl.create_standalone_context(backend="egl", require=330,
+                                                      libgl="libGL.so.1", libegl="libEGL.so.1")
+        except Exception:
+            try:                  # a system that names them otherwise: glcontext's own search
+                _CTX = moderngl.create_standalone_context(backend="egl", require=330)
+            except Exception as exc:  # moderngl raises plain Exception with EGL codes
+                raise GPUError(_egl_diagnosis(exc)) from None
     return _CTX
 
 

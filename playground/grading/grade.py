@@ -218,6 +218,7 @@ def _run_child(student, sources, todo, out_dir, timeout, sandboxed, shader_seed=
                "lessons": [l.id for l in todo], "nproc": sandbox.NPROC if uid else None,
                "flip": bool(flip)}
         proc = _start_grade_child(work, job, sandboxed, uid, shader_seed)
+        frames.widen(proc.stdin.fileno())        # the student's tables cross on it, as below
         errors = frames.Tail(proc.stderr, 4000)
         lines: queue.Queue = queue.Queue()
         threading.Thread(target=_lines, args=(proc.stdout, lines), daemon=True).start()
