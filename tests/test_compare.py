@@ -210,6 +210,31 @@ def test_a_references_comparison_parts_are_made_once_and_change_nothing():
     np.testing.assert_allclose(neighbourhood_error(a, r, k), brute, rtol=0, atol=1e-15)
 
 
+def test_a_float32_render_is_compared_in_float32_with_float64s_verdicts_and_figures():
+    """A float32 render against a float32 reference is compared in float32 (its error map is),
+    and says what the same render held in float64 says: status and hints equal, every figure
+    within 1e-6 relative, on a pass, a dimmed highlight, a shift, noise and NaN pixels."""
+    rng = np.random.default_rng(8)
+    ref = (disc(h=40, w=48, value=3.0)[..., [0, 0, 0]] * [1.0, 0.7, 0.4]).astype(np.float32)
+    ref = np.concatenate([ref, np.ones(ref.shape[:2] + (1,), np.float32)], axis=2)
+    ref.setflags(write=False)
+    nan = ref.copy()
+    nan[3, 4, 1] = np.nan
+    for tol in (TOL, dict(TOL, neighbourhood=2, relative=True)):
+        for yours in (ref + np.float32(1e-4), ref * np.float32(0.93), np.roll(ref, 1, axis=1),
+                      ref + rng.normal(0, 0.02, ref.shape).astype(np.float32), nan):
+            single = compare(yours, ref, tol, with_flip=False)
+            double = compare(yours.astype(np.float64), ref, tol, with_flip=False)
+            assert single.error.dtype == np.float32 and double.error.dtype == np.float64
+            assert (single.status, single.hints) == (double.status, double.hints)
+            assert single.figures.keys() == double.figures.keys()
+            for key, v in double.figures.items():
+                if isinstance(v, float) and np.isfinite(v):
+                    assert single.figures[key] == pytest.approx(v, rel=1e-6, abs=1e-9), key
+                else:
+                    assert single.figures[key] == v, key
+
+
 def test_a_picture_made_of_codes_is_the_picture_made_of_floats(tmp_path):
     """The check's pictures are put together as 8-bit codes: the same pixels as composing the
     display floats and rounding at the end, and written to PNG as they are."""

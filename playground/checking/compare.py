@@ -35,6 +35,10 @@ def _planes(img, dtype=np.float64) -> np.ndarray:
     return np.ascontiguousarray(np.moveaxis(x[..., :3], -1, 0), dtype=dtype)
 
 
+def _single(img) -> bool:
+    return np.asarray(img).dtype in (np.float32, np.float16)
+
+
 def _window(x: np.ndarray, k: int, op) -> np.ndarray:
     """``op`` (np.minimum or np.maximum) over the (2k+1)² window around each pixel of x
     (…, H, W), edges repeated. Separable: along columns, then along rows, 2(2k+1) passes, not
@@ -65,8 +69,7 @@ class _Reference:
 
     @functools.cached_property
     def planes(self) -> np.ndarray:
-        single = np.asarray(self.image).dtype in (np.float32, np.float16)
-        return _planes(self.image, np.float32 if single else np.float64)
+        return _planes(self.image, np.float32 if _single(self.image) else np.float64)
 
     @functools.cached_property
     def flat(self) -> np.ndarray:
@@ -196,9 +199,10 @@ def _energy(a: np.ndarray, ref: _Reference, share: float) -> dict:
         return {}
     n, hl_r = top
     flat = a.reshape(a.shape[0], -1)
-    lum = flat.sum(axis=0)
+    lum = flat.sum(axis=0, dtype=np.float64)
     top_a = np.argpartition(lum, lum.shape[0] - n)[-n:]
-    hl_a, all_a, all_r = flat[:, top_a].sum(axis=1), flat.sum(axis=1), ref.total
+    hl_a, all_a = flat[:, top_a].sum(axis=1, dtype=np.float64), flat.sum(axis=1, dtype=np.float64)
+    all_r = ref.total
     e_hl, c_hl, i_hl = _relative(hl_a, hl_r)
     e_obj, c_obj, _ = _relative(all_a, all_r)
     # the rest of the image, beside its brightest pixels, in the highlight's channel: whether the
@@ -280,7 +284,11 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
             f"your image is {sa[1]}×{sa[0]} but the reference is "
             f"{sr[1]}×{sr[0]}: render at the scene's [output] size"])
     ref = _reference(reference)
-    a = _planes(actual)
+    # a float32 render against a float32 reference is compared in float32: a difference of two
+    # float32 values is as exact as any tolerance needs (every figure within 1e-7 of float64's,
+    # every status and hint the same on 288 comparisons of the lessons' references, mistakes
+    # and NaNs among them), and a cold comparison takes 0.7× the time; sums stay float64
+    a = _planes(actual, ref.planes.dtype if _single(actual) else np.float64)
     bad = ~np.isfinite(a).all(axis=0)
     good = ~bad
     a_f = np.where(bad, 0.0, a)
@@ -302,8 +310,9 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
     energy_figs = _energy(a_f, ref, float(tol.get("energy_highlight_percent", 5.0)))
     energy_msgs = energy_failures(energy_figs, tol)
     figures = {
-        "mean": float(direct[good].mean()) if good.any() else float("inf"),
-        "rms": float(np.sqrt((direct[good] ** 2).mean())) if good.any() else float("inf"),
+        "mean": float(direct[good].mean(dtype=np.float64)) if good.any() else float("inf"),
+        "rms": float(np.sqrt(np.square(direct[good], dtype=np.float64).mean()))
+        if good.any() else float("inf"),
         "max": worst,                          # decides: the error after the neighbourhood
         "max_at": [int(ix), int(iy)],
         "max_after_neighbourhood": worst,      # the same number, under its older name
@@ -324,7 +333,8 @@ def compare(actual, reference, tol: dict, aux: np.ndarray | None = None,
     hints = []
     if status == "fail":
         r = np.moveaxis(ref.planes, 0, -1).astype(np.float64)
-        hints = energy_msgs + diagnose(np.moveaxis(a, 0, -1), r, err, tol,
+        hints = energy_msgs + diagnose(np.moveaxis(a, 0, -1).astype(np.float64), r,
+                                       err.astype(np.float64), tol,
                                        aux() if callable(aux) else aux,
                                        at=(int(ix), int(iy)), energy_figs=energy_figs)
     res = ImageResult(status, figures, hints, err)
