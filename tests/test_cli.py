@@ -73,6 +73,27 @@ def test_every_image_check_names_its_pictures_and_an_unwritable_folder_is_one_pa
     assert "--no-images" in r.stderr
 
 
+def test_a_check_writes_its_pictures_in_order_and_imports_no_logging(tmp_path):
+    """The pictures' writer thread: jobs run in the order given, a failed one raises in the
+    caller's thread at result(), close() waits for all; and a whole check imports neither
+    concurrent.futures nor logging (10–12 ms of every check, for one thread)."""
+    from playground.checking.checker import _Writer
+    writer, done = _Writer(), []
+    jobs = [writer.submit(done.append, i) for i in range(5)]
+    broken = writer.submit(lambda: 1 / 0)
+    writer.close()
+    assert done == list(range(5)) and [j.result() for j in jobs] == [None] * 5
+    with pytest.raises(ZeroDivisionError):
+        broken.result()
+    code = ("import sys; from playground import cli\n"
+            f"cli.main(['check', 'phong-table', {str(SOLUTION)!r}, '-o', {str(tmp_path)!r}])\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('logging', 'concurrent')))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip().splitlines()[-1] == "[]", r.stdout + r.stderr
+    assert list(tmp_path.glob("*.png"))
+
+
 def test_check_failure_exit_code_and_text(tmp_path):
     r = pg("check", "phong-table", lessons.get("phong-table").path / "starter", "-o", tmp_path)
     assert r.returncode == 1

@@ -337,9 +337,10 @@ def references_of(name):
 
 def test_the_scenes_tables_kept_on_disk_are_the_truths_and_a_recording_asks_the_truth(
         tmp_path, monkeypatch):
-    """passes._pixel_tables keeps truth.pixel_tables on disk: the same float64 values, from a
-    fresh process's disk as from memory; while a student pack's answers are recorded it calls
-    the truth itself, so the pack holds the answer."""
+    """passes._pixel_tables keeps truth.pixel_tables on disk as the float32 texels they are
+    uploaded as: the truth's values rounded once, from a fresh process's disk as from memory;
+    while a student pack's answers are recorded it calls the truth itself, so the pack holds
+    the answer."""
     from playground.checking import answers
     from playground.engine import cache, scenesetup
     monkeypatch.setenv("PLAYGROUND_CACHE", str(tmp_path))
@@ -353,7 +354,8 @@ def test_the_scenes_tables_kept_on_disk_are_the_truths_and_a_recording_asks_the_
         cache._MEMORY.clear()
         got = passes._pixel_tables(*args)
         for w, g in zip(want, got):
-            np.testing.assert_array_equal(np.asarray(w, dtype=np.float64).reshape(g.shape), g)
+            assert g.dtype == np.float32
+            np.testing.assert_array_equal(np.asarray(w, dtype=np.float32).reshape(g.shape), g)
     assert list(tmp_path.glob("normal-maps-tables/*.npy"))
     with answers.recording() as rec:
         passes._pixel_tables(*args)

@@ -94,7 +94,9 @@ def colour_matrix(l, v, size) -> np.ndarray:
 def _pixel_tables(material, light, light_color, view, size) -> tuple:
     """:func:`truth.pixel_tables`, kept on disk (3–9 ms a scene in float64, 0.5 ms to read):
     A and C stacked with B as one more row, (2 size + 1, size, 3), keyed by the arguments and
-    the code that makes them. Recording a student pack's answers asks the truth itself."""
+    the code that makes them. Kept as the float32 the textures hold — the tables serve nothing
+    else — which is half the bytes to read and nothing to convert at upload. Recording a
+    student pack's answers asks the truth itself."""
     args = (material, light, light_color, view, size)
     if answers.is_recording():
         return pixel_tables(*args)
@@ -102,9 +104,10 @@ def _pixel_tables(material, light, light_color, view, size) -> tuple:
     key = {"args": json.dumps([material, *(np.asarray(x, float).tolist() for x in args[1:4]),
                                size], sort_keys=True, default=float),
            # the truth and the BRDFs it imports (a student pack's truth is a stub: itself)
-           "code": cache.code_digest(truth, *filter(None, [getattr(truth, "brdf", None)]))}
+           "code": cache.code_digest(truth, *filter(None, [getattr(truth, "brdf", None)])),
+           "dtype": "float32"}
     packed = cache.cached("normal-maps-tables", key, lambda: np.concatenate(
-        [np.asarray(t, dtype=np.float64).reshape(-1, size, 3) for t in pixel_tables(*args)]))
+        [np.asarray(t, dtype=np.float32).reshape(-1, size, 3) for t in pixel_tables(*args)]))
     return packed[:size], packed[size:2 * size], packed[2 * size]
 
 

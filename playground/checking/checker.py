@@ -6,8 +6,9 @@ check per scene against the committed reference.
 """
 from __future__ import annotations
 
+import queue
+import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -101,19 +102,57 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
                      f"{'is' if len(missing_py) == 1 else 'are'} missing (see the files check).")
     ctx.run = run
     checks += _unless_unrecorded(lesson.hook("numeric_checks"), ctx) + early
-    # a scene's pictures are encoded and written by a thread while the next scene renders
-    # (OpenImageIO lets go of the GIL): 10–15 % of a check had been PNG and EXR writing
     pending: list = []
-    with ThreadPoolExecutor(max_workers=1) as writer:
+    writer = _Writer()
+    try:
         for sc in scenes:
             # the n·l / n·v buffer only serves the diagnosis of a failing image: made on demand
             aux = (lambda sc=sc: render_mod.aux_buffer(sc))
             checks.append(_image_check(lesson, sc, ctx, refs.get(sc.name), aux, out_dir,
                                        with_flip, pictures, writer, pending))
+    finally:
+        writer.close()                            # every picture asked for is written
     for check_, written in pending:
         check_.images = written.result()          # a write that failed raises here, as before
     return Verdict(lesson.id, str(submission), checks, seconds=time.perf_counter() - t0,
                    renderer=gpu.info(), log=run.log)
+
+
+class _Writer:
+    """One thread that writes a check's pictures, in order, while the next scene renders
+    (OpenImageIO lets go of the GIL): 10–15 % of a check had been PNG and EXR writing. Not
+    concurrent.futures, whose import brings logging's: 10–12 ms of every check."""
+
+    def __init__(self):
+        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._work, name="check-pictures", daemon=True)
+        self._thread.start()
+
+    def _work(self) -> None:
+        while (job := self._jobs.get()) is not None:
+            written, fn, args = job
+            try:
+                written.value = fn(*args)
+            except BaseException as exc:          # raised by result(), in the check's thread
+                written.error = exc
+
+    def submit(self, fn, *args) -> "_Written":
+        written = _Written()
+        self._jobs.put((written, fn, args))
+        return written
+
+    def close(self) -> None:
+        self._jobs.put(None)
+        self._thread.join()
+
+
+class _Written:
+    value, error = None, None
+
+    def result(self):
+        if self.error is not None:
+            raise self.error
+        return self.value
 
 
 def _unless_unrecorded(hook, ctx) -> list[Check]:
