@@ -168,3 +168,31 @@ def test_the_solutions_fresnel_is_exact_and_finite_past_the_critical_angle():
         f = sol.fresnel(c, eta)
         assert np.isfinite(f).all(), eta
         assert np.allclose(f, brdf.fresnel_dielectric(c, eta), atol=1e-12), eta
+
+
+def test_the_table_truth_is_made_while_the_child_runs_once_and_read_only():
+    """Every table truth a check judges with is made by early_checks (while the student's child
+    still works), once a process: the numeric checks find each made, the values brdf's on the
+    grid, and the kept arrays cannot be written."""
+    from playground.checking import checker
+    from playground.optics import brdf
+    truth, calls, checks = (LESSON.module(m) for m in ("truth", "calls", "checks"))
+    requests = calls.table_requests([LESSON.scene(n) for n in LESSON.scenes])
+    probe = {"t1": {(checks.PROBE_M, checks.PROBE_ETA, checks.PROBE_A_SIZES[0]),
+                    (checks.PROBE_M, checks.PROBE_ETA, checks.PROBE_B_SIZES[0])},
+             "t2": {(checks.PROBE_M, checks.PROBE_A_SIZES[1]),
+                    (checks.PROBE_M, checks.PROBE_B_SIZES[1])}}
+    for fn in (truth.t1_truth, truth.t2_truth):
+        fn.cache_clear()
+    assert checker.check(LESSON, LESSON.solution_dir, None, with_flip=False).passed
+    for which, fn in (("t1", truth.t1_truth), ("t2", truth.t2_truth)):
+        asked = {args for w, _, args in requests if w == which}
+        info = fn.cache_info()
+        # made once each (the shader probe's too), and found made by the numeric checks
+        assert info.misses == len(asked | probe[which]) and info.hits >= len(asked), info
+        table = fn(*sorted(asked)[0])
+        assert not table.flags.writeable and fn(*sorted(asked)[0]) is table
+    m, eta, size = sorted(a for w, _, a in requests if w == "t1")[0]
+    c = np.linspace(0.0, 1.0, size)
+    np.testing.assert_array_equal(truth.t1_truth(m, eta, size),
+                                  brdf.t1(c[:, None], c[None, :], m, eta))

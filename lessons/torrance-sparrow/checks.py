@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from playground.checking.answers import model as model_of
+from playground.checking.answers import AnswerMissing, model as model_of
 from playground.checking.diagnosis import name_mistake, probe_message
 from playground.checking.submission import Check, StudentError, messages, numeric_check
 from playground.engine import render as rnd
@@ -55,7 +55,8 @@ def _table_messages(ctx, which, key, args, truth_fn, mistakes) -> list[str]:
                 "the scenes and its probes need."]
     size = t.shape[0]                                   # a finer table is judged as it is
     truth = truth_fn(size)
-    diff = np.abs(t - truth)
+    diff = np.subtract(t, truth)
+    np.abs(diff, out=diff)              # in place: a 1001² table's differences are 8 MB
     if diff.max() <= TABLE_RTOL:        # within the tolerance's floor everywhere: a 1001² table
         return []                       # passes without two more arrays its size
     tol = TABLE_RTOL * np.maximum(1.0, np.abs(truth))
@@ -156,9 +157,17 @@ def _shader_messages(ctx) -> list[str]:
 
 
 def early_checks(ctx) -> list[Check]:
-    """Checks that need no output of the student's Python: run while its child process works."""
-    return [numeric_check("shader", messages(_shader_messages, ctx, shader="ts.frag"),
-                          ctx.lesson.points.get("shader", 2), kind="shader")]
+    """Checks that need no output of the student's Python: run while its child process works;
+    then the truth of every table the numeric checks will judge, made now (truth.py keeps it)
+    rather than after the child's 16 MB of tables have arrived."""
+    shader = numeric_check("shader", messages(_shader_messages, ctx, shader="ts.frag"),
+                           ctx.lesson.points.get("shader", 2), kind="shader")
+    try:
+        for which, _, args in table_requests([ctx.lesson.scene(n) for n in ctx.lesson.scenes]):
+            (t1_truth if which == "t1" else t2_truth)(*args)
+    except AnswerMissing:
+        pass                    # a student pack without them: numeric_checks says so
+    return [shader]
 
 
 def numeric_checks(ctx) -> list[Check]:

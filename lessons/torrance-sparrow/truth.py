@@ -8,6 +8,8 @@ numbers and the inputs that produced them.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from playground.checking.answers import recorded
@@ -21,13 +23,30 @@ from .calls import grid
 # ---- float64 truth -----------------------------------------------------------------------------
 
 
+def _kept(fn):
+    """A table truth made once a process per argument, read-only: a check asks for each table
+    while the student's child runs (checks.early_checks) and again to judge it, and a grader
+    asks for the same few for every student (1001² entries: 8 MB, a few ms each)."""
+    made = functools.lru_cache(maxsize=8)(fn)
+
+    @functools.wraps(fn)
+    def kept(*args):
+        table = made(*args)
+        table.setflags(write=False)
+        return table
+    kept.cache_info, kept.cache_clear = made.cache_info, made.cache_clear
+    return kept
+
+
 @recorded
+@_kept
 def t1_truth(m, eta, size):
     c = grid(size)
     return brdf.t1(c[:, None], c[None, :], m, eta)
 
 
 @recorded
+@_kept
 def t2_truth(m, size):
     c = grid(size)
     return brdf.t2(c[:, None], c[None, :], m)

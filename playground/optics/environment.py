@@ -52,7 +52,12 @@ def latlong_coords(r):
     the top row (+y) and v = 1 the bottom (−y). As a GL texture (top row first) t = 1 − v.
     At the poles (r_x = r_z = 0) u is undefined and returned as ½.
     """
-    r = directions(r)
+    return _latlong_uv(directions(r))
+
+
+def _latlong_uv(r):
+    """:func:`latlong_coords` of unit vectors that :func:`directions` has made (the environment
+    functions': validating and normalising them twice was a sixth of their time)."""
     rxz = np.hypot(r[..., 0], r[..., 2])
     u = np.where(rxz > 0, (0.5 + np.arctan2(r[..., 0], -r[..., 2]) / (2 * np.pi)) % 1.0, 0.5)
     return u, np.arctan2(rxz, r[..., 1]) / np.pi        # atan2, not acos: exact near the poles
@@ -104,7 +109,7 @@ def default_environment(dirs) -> np.ndarray:
     ground = GROUND * (0.8 + 0.2 * np.clip(-y, 0.0, 1.0))[..., None]    # lighter towards the nadir
     base = np.where((y >= 0.0)[..., None], sky, ground)
 
-    u, v = latlong_coords(d)
+    u, v = _latlong_uv(d)
     n_lat, n_lon = CELLS
     # longitude cells are offset by half a cell, so that no grid line lies on a map's own seam:
     # the paraboloid rim (r_z = 0 is longitude ±90°), the cube's side edges (±45°, ±135°), −z
