@@ -115,9 +115,16 @@ def _system_binds() -> list[str]:
 def _python_binds() -> list[str]:
     """The interpreter, its standard library and the environment's site-packages, at their own
     paths (a virtual environment's python is a link into its base installation)."""
-    roots = {Path(sys.base_prefix).resolve(), Path(sys.prefix).resolve(),
-             Path(sys.executable).resolve().parent.parent}
-    for entry in sys.path:
+    return list(_python_binds_for(sys.base_prefix, sys.prefix, sys.executable, tuple(sys.path),
+                                  os.getcwd()))
+
+
+@functools.lru_cache(maxsize=8)     # resolving their links was 1 ms of every child's start
+def _python_binds_for(base_prefix, prefix, executable, path, cwd) -> tuple:
+    """:func:`_python_binds` of this interpreter, ``sys.path`` and working folder."""
+    roots = {Path(base_prefix).resolve(), Path(prefix).resolve(),
+             Path(executable).resolve().parent.parent}
+    for entry in path:
         p = Path(entry or ".").resolve()
         if p.is_dir() and ("site-packages" in p.parts or "dist-packages" in p.parts):
             roots.add(p)
@@ -127,10 +134,10 @@ def _python_binds() -> list[str]:
     for r in roots:
         args += ["--ro-bind", str(r), str(r)]
     # the virtual environment's python may be a chain of links: each one's folder must exist
-    exe = Path(sys.executable)
-    if not exe.resolve().is_relative_to(Path(sys.prefix).resolve()) and exe.parent.is_dir():
+    exe = Path(executable)
+    if not exe.resolve().is_relative_to(Path(prefix).resolve()) and exe.parent.is_dir():
         args += ["--ro-bind", str(exe.parent), str(exe.parent)]
-    return args
+    return tuple(args)
 
 
 def _installed_copies() -> list[Path]:
@@ -211,16 +218,24 @@ def command(profile: str, argv: list[str], *, ro: list = (), rw: list = (), env:
 
 def _open_parents(args: list[str]) -> list[str]:
     """bwrap (as root) makes the folders above a bind 0700, which the sandbox uid cannot pass
-    through: make those it made traversable (they hold nothing but the binds)."""
-    binds = {Path(args[i + 2]) for i, a in enumerate(args)
-             if a in ("--ro-bind", "--bind", "--dev-bind", "--symlink") and i + 2 < len(args)}
-    mounts = binds | {Path(args[i + 1]) for i, a in enumerate(args)
-                      if a in ("--tmpfs", "--proc", "--dev", "--dir") and i + 1 < len(args)}
-    def under_a_bind(q: Path) -> bool:          # q itself or a folder above it is bound
-        return any(a in binds for a in (q, *q.parents))
-    made = {q for b in binds for q in b.parents if q != Path("/") and q not in mounts
-            and not under_a_bind(q)}
+    through: make those it made traversable (they hold nothing but the binds). On strings, not
+    Paths: a third of the command's making had been Path objects, before the child can start."""
+    binds = {args[i + 2] for i, a in enumerate(args) if a in _BINDS and i + 2 < len(args)}
+    mounts = binds | {args[i + 1] for i, a in enumerate(args) if a in _MOUNTS and i + 1 < len(args)}
+
+    def above(p: str):                          # the folders above p, nearest first, not "/"
+        while (q := os.path.dirname(p)) not in (p, "/", ""):
+            yield q
+            p = q
+
+    def under_a_bind(q: str) -> bool:           # q itself or a folder above it is bound
+        return q in binds or any(a in binds for a in above(q))
+    made = {q for b in binds for q in above(b) if q not in mounts and not under_a_bind(q)}
     out = []
-    for q in sorted(made, key=lambda q: len(q.parts)):
-        out += ["--chmod", "0755", str(q)]
+    for q in sorted(made, key=lambda q: q.count("/")):
+        out += ["--chmod", "0755", q]
     return out
+
+
+_BINDS = ("--ro-bind", "--bind", "--dev-bind", "--symlink")
+_MOUNTS = ("--tmpfs", "--proc", "--dev", "--dir")

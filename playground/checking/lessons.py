@@ -182,6 +182,14 @@ def all_lessons() -> list[Lesson]:
 
 
 def get(lesson_id: str) -> Lesson:
+    # the folder of that name first: reading every lesson's metadata to find one was 6 ms of
+    # each check, before the student's child could start
+    folder = root() / lesson_id
+    if Path(lesson_id).name == lesson_id not in (".", "..") and \
+            (folder / "lesson.toml").is_file():
+        lesson = load(folder)
+        if lesson.id == lesson_id:
+            return lesson
     for lesson in all_lessons():
         if lesson.id == lesson_id:
             return lesson
