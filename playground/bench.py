@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -415,6 +416,23 @@ def edited_copy(src: Path, dest: Path, tag: str) -> Path:
     return dest
 
 
+# What every cold check pays before any lesson's work, timed beside the lessons: this
+# interpreter importing numpy, OpenImageIO and moderngl and making the GL context, while the
+# student's interpreter imports numpy in its sandbox (bubblewrap where the check would use it)
+_FLOOR = """
+import shutil, subprocess, sys
+from playground.checking import bwrap, sandbox
+argv = [sys.executable, "-c", "import numpy"]
+with sandbox.spare_uid() as uid:
+    child = subprocess.Popen(bwrap.command("student", argv, uid=uid)
+                             if shutil.which("bwrap") else argv)
+    import numpy, OpenImageIO, moderngl
+    from playground.engine import gpu
+    gpu.context()
+    sys.exit(child.wait())
+"""
+
+
 def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
                   against: Path | None = None) -> int:
     """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images
@@ -428,6 +446,8 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
     rows, ok = [], True
     with tempfile.TemporaryDirectory() as out:
         def command(root: Path, lesson_id: str):
+            if lesson_id == "floor":
+                return [sys.executable, "-c", _FLOOR]
             sub = root / "lessons" / lesson_id / "solution"
             if fresh:
                 tag = f"sub-{uuid.uuid4().hex}"
@@ -435,35 +455,51 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
             # `python -m` puts the working folder first on sys.path: each side runs its own code
             return [sys.executable, "-m", "playground", "check", lesson_id, str(sub), "-o",
                     str(Path(out) / "pictures")]
-        for lesson_id in ids:
+        for lesson_id in ["floor", *ids]:
             times: dict = {name: [] for name, _ in sides}
+            # CPU seconds of the check and every process it waited for (its sandboxed child):
+            # the machine's state moves them less than wall time
+            cpu: dict = {name: [] for name, _ in sides}
             for name, root in sides:     # warms the OS file cache and each side's truth cache
                 subprocess.run(command(root, lesson_id), capture_output=True, cwd=root)
             for _ in range(runs):
                 for name, root in sides:
                     cmd = command(root, lesson_id)
+                    before = resource.getrusage(resource.RUSAGE_CHILDREN)
                     t = time.perf_counter()
                     r = subprocess.run(cmd, capture_output=True, text=True, cwd=root)
                     times[name].append(time.perf_counter() - t)
+                    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+                    cpu[name].append(after.ru_utime - before.ru_utime
+                                     + after.ru_stime - before.ru_stime)
                     if r.returncode != 0:
                         print(r.stdout + r.stderr)
-                        print(f"bench: {lesson_id}'s solution did not pass in {root}; timing "
-                              "is meaningless")
+                        what_ = "the floor process failed" if lesson_id == "floor" else \
+                            f"{lesson_id}'s solution did not pass"
+                        print(f"bench: {what_} in {root}; timing is meaningless")
                         return 1
             med = statistics.median(times["this"])
-            ok &= med <= CHECK_TARGET_S
+            ok &= med <= CHECK_TARGET_S or lesson_id == "floor"
             row = f"{lesson_id:18} {med:6.3f} s (min {min(times['this']):.3f}, max " \
                   f"{max(times['this']):.3f})"
             if against:
                 other = statistics.median(times["against"])
                 row += f"   against {other:6.3f} s: {med / other:.2f}×"
+            spent = statistics.median(cpu["this"])
+            row += f"   cpu {spent:.3f} s"
+            if against:
+                other = statistics.median(cpu["against"])
+                row += f" against {other:.3f} s: {spent / other:.2f}×" if other else ""
             rows.append(row)
             print(row, flush=True)
     from .engine import gpu
     what = "a freshly edited copy of the solution" if fresh else "<solution>"
     print(f"cold `playground check LESSON {what}` on {gpu.info()['renderer']}, medians of {runs} "
-          f"runs{', alternating with ' + str(against) if against else ''}; target <= "
-          f"{CHECK_TARGET_S:g} s for every lesson: {'met' if ok else 'NOT met'}")
+          f"runs{', alternating with ' + str(against) if against else ''}; floor: Python, "
+          "numpy, OpenImageIO, moderngl and a GL context beside a sandboxed child importing "
+          "numpy, no lesson's work; cpu: user and system seconds of the check and the "
+          f"processes it waited for; target <= {CHECK_TARGET_S:g} s for every lesson: "
+          f"{'met' if ok else 'NOT met'}")
     return 0
 
 

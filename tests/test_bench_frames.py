@@ -109,13 +109,16 @@ def test_shader_cost_splits_every_scene_and_really_removes_the_lookups(tmp_path)
 
 def test_check_latency_against_another_checkout(capsys):
     """--check-latency times each lesson's cold check, alternating with another checkout (here
-    the same one) run for run, and prints both and their ratio; a folder that is no checkout is
-    told as such."""
+    the same one) run for run, and prints both and their ratio, after the floor every check
+    pays (interpreters, imports, GL context); a folder that is no checkout is told as such."""
     from playground import cli
     assert bench.check_latency(1, ["phong-table"], against=lessons.REPO) == 0
     out = capsys.readouterr().out
     row = next(line for line in out.splitlines() if line.startswith("phong-table"))
-    assert " s (min " in row and "against" in row and row.endswith("×")
+    floor = next(line for line in out.splitlines() if line.startswith("floor "))
+    assert " s (min " in row and "against" in row and row.endswith("×") and " cpu " in row
+    assert " s (min " in floor and "against" in floor and floor.endswith("×")
+    assert "floor: Python, numpy, OpenImageIO, moderngl and a GL context" in out
     assert "target <= 0.5 s for every lesson" in out
     assert cli.main(["bench", "--check-latency", "--against", "/nonexistent-checkout"]) == 2
     assert "not a checkout of the playground" in capsys.readouterr().err
