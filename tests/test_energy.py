@@ -114,6 +114,26 @@ def test_energy_figures():
     assert np.isfinite(energy(nan, ref)["energy_highlight"])
 
 
+def test_pixels_tied_with_the_last_highlight_place_share_it_whatever_their_order():
+    """The highlight is the N brightest pixels by R + G + B; pixels tied with the N-th share
+    the places left equally, so the figure is the same whichever order the pixels come in (a
+    selection algorithm keeps arbitrary ones of equal pixels): here 40 of equal R + G + B but
+    their light split differently between red and blue, for 15 places."""
+    from playground.checking.compare import _brightest_light
+    rng = np.random.default_rng(3)
+    split = rng.random(40)
+    tied = np.stack([split, np.zeros(40), 1 - split])           # R + G + B = 1 each
+    flat = np.concatenate([np.full((3, 10), 2.0), tied, np.full((3, 150), 0.1)], axis=1)
+    want = 10 * np.full(3, 2.0) + 15 * tied.mean(axis=1)
+    for _ in range(5):
+        got = _brightest_light(flat[:, rng.permutation(flat.shape[1])], 25)
+        np.testing.assert_allclose(got, want, rtol=1e-12)
+    np.testing.assert_allclose(_brightest_light(flat, 5), 5 * np.full(3, 2.0), rtol=1e-12)
+    img = np.moveaxis(flat, 0, -1).reshape(10, 20, 3)
+    assert energy(img[::-1], img[::-1])["energy_highlight"] == 0.0
+    assert abs(energy(img[:, ::-1].copy(), img)["energy_highlight"]) < 1e-12   # mirrored
+
+
 def test_identical_image_passes_with_zero_energy_figures():
     ref = sphere()
     res = compare(ref, ref, TOL, with_flip=False)

@@ -112,10 +112,25 @@ class _Reference:
             if not covered:
                 return None
             n = max(1, int(np.ceil(share / 100 * covered)))
-            lum = self.flat.sum(axis=0, dtype=np.float64)
-            top = np.argpartition(lum, lum.shape[0] - n)[-n:]
-            return n, self.flat[:, top].sum(axis=1, dtype=np.float64)
+            return n, _brightest_light(self.flat, n)
         return self._get(("brightest", share), make)
+
+
+def _brightest_light(flat: np.ndarray, n: int) -> np.ndarray:
+    """Per channel, the light of the ``n`` pixels brightest by R + G + B (``flat``: (C, pixels)),
+    pixels tied with the n-th sharing the places left equally: the figure is the same whichever
+    of equal pixels a selection would keep (numpy's argpartition keeps different ones in other
+    versions and on other CPUs; on the lessons' references up to 0.1 % of the highlight). And
+    found from the negated values: asked for the top of a mostly black image, numpy's
+    introselect took 12× as long (1.2 ms against 0.1 on a 128² render)."""
+    lum = flat.sum(axis=0, dtype=np.float64)
+    nth = -np.partition(-lum, n - 1)[n - 1]
+    above = lum > nth
+    light = flat[:, above].sum(axis=1, dtype=np.float64)
+    short = n - int(above.sum())
+    if short:
+        light += short * flat[:, lum == nth].mean(axis=1, dtype=np.float64)
+    return light
 
 
 _REFERENCES: dict = {}   # id -> (read-only image, its _Reference): the references of a process
@@ -199,9 +214,7 @@ def _energy(a: np.ndarray, ref: _Reference, share: float) -> dict:
         return {}
     n, hl_r = top
     flat = a.reshape(a.shape[0], -1)
-    lum = flat.sum(axis=0, dtype=np.float64)
-    top_a = np.argpartition(lum, lum.shape[0] - n)[-n:]
-    hl_a, all_a = flat[:, top_a].sum(axis=1, dtype=np.float64), flat.sum(axis=1, dtype=np.float64)
+    hl_a, all_a = _brightest_light(flat, n), flat.sum(axis=1, dtype=np.float64)
     all_r = ref.total
     e_hl, c_hl, i_hl = _relative(hl_a, hl_r)
     e_obj, c_obj, _ = _relative(all_a, all_r)
