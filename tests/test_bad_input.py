@@ -222,3 +222,21 @@ def test_cli_unknown_lesson(tmp_path):
     assert r.returncode == 2
     assert "no lesson 'no-such-lesson'" in r.stderr
     assert "Traceback" not in r.stdout + r.stderr
+
+
+def test_a_lesson_is_found_by_its_id_whatever_its_folder_is_named(tmp_path, monkeypatch):
+    """lessons.get reads the folder named like the lesson first, and otherwise every lesson's
+    metadata: a folder of another name is found by the id inside it, a folder whose lesson has
+    another id is not taken for the name, and a path is never a lesson id."""
+    from playground.checking import lessons
+    for folder, lesson_id in (("phong", "phong-table"), ("ts", "phong"), ("x", "x")):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "lesson.toml").write_text(
+            f'id = "{lesson_id}"\ntitle = "t"\nstudent_files = ["a.py"]\nscenes = []\n')
+    monkeypatch.setenv("PLAYGROUND_LESSONS", str(tmp_path))
+    assert lessons.get("phong-table").path == tmp_path / "phong"
+    assert lessons.get("phong").path == tmp_path / "ts"      # not the folder "phong"
+    assert lessons.get("x").path == tmp_path / "x"
+    for bad in ("ts", "../" + tmp_path.name + "/x", ".", ""):
+        with pytest.raises(lessons.LessonError, match="no lesson"):
+            lessons.get(bad)

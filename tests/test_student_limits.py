@@ -163,3 +163,17 @@ def test_a_child_never_waited_for_leaves_nothing(tmp_path):
     assert r.returncode == 3 and not __import__("os").path.exists(folder)
     assert not __import__("os").path.exists(f"/proc/{pid}") or \
         open(f"/proc/{pid}/stat").read().split()[2] == "Z"
+
+
+def test_the_folders_bubblewrap_makes_above_binds_are_opened_and_no_others():
+    """As root, bwrap makes the folders above a bind 0700: each of those is made traversable,
+    nearest the root first; not "/", not a folder that is itself bound or mounted (a tmpfs),
+    nothing under a bind."""
+    args = ["--ro-bind", "/usr", "/usr", "--tmpfs", "/tmp", "--ro-bind", "/w/a/b/c", "/w/a/b/c",
+            "--bind", "/o", "/tmp/g/out", "--ro-bind", "/x", "/usr/lib/deep/er",
+            "--symlink", "usr/lib", "/lib", "--dir", "/w/a"]
+    out = bwrap._open_parents(args)
+    assert out[0::3] == ["--chmod"] * (len(out) // 3) and set(out[1::3]) == {"0755"}
+    opened = out[2::3]
+    assert set(opened) == {"/w", "/w/a/b", "/tmp/g"}        # /w/a is a --dir of its own
+    assert [p.count("/") for p in opened] == sorted(p.count("/") for p in opened)
