@@ -195,7 +195,8 @@ def energy(actual: np.ndarray, reference: np.ndarray, share: float = 5.0) -> dic
       reference is not black; background pixels count too, so light where the reference has
       none counts against the image.
     * ``energy_highlight``: the summed radiance of each image's own ``N`` brightest pixels
-      (ranked by R + G + B), ``N`` = ``share`` % of the reference's object pixels. Each image's
+      (ranked by R + G + B; those tied with the N-th share the places left equally),
+      ``N`` = ``share`` % of the reference's object pixels. Each image's
       own brightest, not a fixed set of the reference's pixels: a highlight that another
       rasteriser samples half a pixel away keeps its energy, while a fixed region of pixels loses
       up to 1.3 % of it (measured; the README, "How checks decide").
