@@ -151,3 +151,33 @@ def test_srgb_encode_is_what_openimageio_computes():
     got = images.encode_srgb(rgba)
     assert np.abs(got[..., :3].astype(int) - want.astype(int)).max() <= 1
     assert np.array_equal(got[..., 3], np.round(rgba[..., 3] * 255).astype(np.uint8))
+
+
+def test_the_colormap_is_openimageios_magma_to_an_eighth_of_an_8_bit_step():
+    """colormap looks up OpenImageIO's 'magma', sampled once, rather than running it per
+    picture: within 5e-4 of the map itself at every value; NaN and +Inf are the top of the
+    scale, values outside [0, 1] clamp."""
+    import OpenImageIO as oiio
+    v = np.random.default_rng(4).random((64, 96))
+    v[0, :6] = [0.0, 1.0, np.nan, np.inf, -3.0, 7.0]
+    direct = oiio.ImageBufAlgo.color_map(
+        oiio.ImageBuf(np.nan_to_num(np.clip(v, 0, 1), nan=1.0)[..., None].astype(np.float32)),
+        0, "magma")
+    want = np.asarray(direct.get_pixels(oiio.FLOAT)).reshape(64, 96, 3)
+    got = images.colormap(v)
+    assert got.shape == (64, 96, 3) and np.abs(got - want).max() < 5e-4
+    np.testing.assert_array_equal(got[0, 2], got[0, 1])        # NaN: the top
+    np.testing.assert_array_equal(got[0, 3], got[0, 1])        # +Inf too
+    np.testing.assert_array_equal(got[0, 4], got[0, 0])        # below 0: 0
+    np.testing.assert_array_equal(got[0, 5], got[0, 1])        # above 1: 1
+
+
+def test_an_uncompressed_float_exr_reads_back_exactly(tmp_path):
+    import OpenImageIO as oiio
+    img = np.random.default_rng(5).random((9, 7, 4)).astype(np.float32)
+    img[2, 3, 1] = np.nan
+    p = images.write(tmp_path / "a.exr", img, half=False, compression="none")
+    inp = oiio.ImageInput.open(str(p))
+    assert inp.spec().get_string_attribute("compression") == "none"
+    inp.close()
+    np.testing.assert_array_equal(images.read(p), img)       # NaN where it was, bits equal

@@ -75,5 +75,7 @@ def write_compare(out_dir: Path, name: str, img, ref, result, tol) -> dict:
     if result.flip is not None:
         panels.append(("FLIP", codes(colormap(result.flip))))
     pic = images.write(out_dir / f"{name}.png", side_by_side(panels), encoded=True)
-    exr = images.write(out_dir / f"{name}_yours.exr", img, half=False)   # NaN stays visible
+    # float, NaN visible; uncompressed: zip was 1.2 ms of the 6 each scene's pictures take,
+    # for 0.1 MB of an ignored folder
+    exr = images.write(out_dir / f"{name}_yours.exr", img, half=False, compression="none")
     return {"compare": str(pic), "yours": str(exr)}

@@ -6,6 +6,7 @@ sRGB appears only at the edge: 8-bit files are encoded on write and decoded on r
 from __future__ import annotations
 
 import ctypes
+import functools
 import sys
 from pathlib import Path
 
@@ -54,13 +55,26 @@ def load_latlong(path, convention: str = "playground") -> np.ndarray:
     return to_playground(latlong_image(read(path), path), convention)
 
 
+COLORMAP_SAMPLES = 4096
+
+
 def colormap(values: np.ndarray) -> np.ndarray:
-    """Values in [0, 1] -> display RGB with OpenImageIO's perceptual 'magma' map."""
+    """Values in [0, 1] -> display RGB with OpenImageIO's perceptual 'magma' map: its colours at
+    :data:`COLORMAP_SAMPLES` even steps, made once, the nearest looked up per pixel (within
+    5e-4 of the map at the value itself, an eighth of an 8-bit step; through an ImageBuf per
+    picture the map had been 1.3 ms of each of a check's pictures, 0.5 ms now)."""
+    v = np.clip(np.nan_to_num(np.asarray(values, dtype=np.float64), nan=1.0, posinf=1.0), 0, 1)
+    return _magma()[np.rint(v * (COLORMAP_SAMPLES - 1)).astype(np.intp)]
+
+
+@functools.lru_cache(maxsize=1)
+def _magma() -> np.ndarray:
     oiio = _oiio()
-    v = np.ascontiguousarray(np.clip(np.nan_to_num(values, nan=1.0, posinf=1.0), 0, 1),
-                             dtype=np.float32)[..., None]
-    out = oiio.ImageBufAlgo.color_map(oiio.ImageBuf(v), 0, "magma")
-    return np.asarray(out.get_pixels(oiio.FLOAT)).reshape(v.shape[0], v.shape[1], 3)
+    ramp = np.linspace(0.0, 1.0, COLORMAP_SAMPLES, dtype=np.float32)[None, :, None]
+    out = oiio.ImageBufAlgo.color_map(oiio.ImageBuf(ramp), 0, "magma")
+    lut = np.asarray(out.get_pixels(oiio.FLOAT), dtype=np.float64).reshape(-1, 3)
+    lut.setflags(write=False)
+    return lut
 
 
 def encode_srgb(linear) -> np.ndarray:
@@ -87,8 +101,9 @@ def codes(display) -> np.ndarray:
 
 
 def write(path, image, half: bool = True, encoded: bool = False,
-          keep_identical: bool = False) -> Path:
-    """Write by extension: .exr (half float unless half=False, zip), .hdr (float), .png (8-bit sRGB).
+          keep_identical: bool = False, compression: str = "zip") -> Path:
+    """Write by extension: .exr (half float unless half=False; ``compression`` zip, or none,
+    rle … as OpenEXR names them), .hdr (float), .png (8-bit sRGB).
 
     ``encoded=True`` writes a PNG's values as display code values in [0, 1] without sRGB encoding
     (for pictures that are already display-referred, such as colour-mapped error maps), or as
@@ -128,7 +143,7 @@ def write(path, image, half: bool = True, encoded: bool = False,
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
     spec = oiio.ImageSpec(data.shape[1], data.shape[0], data.shape[2], fmt)
     if ext == ".exr":
-        spec.attribute("compression", "zip")
+        spec.attribute("compression", compression)
     if ext == ".png":
         # no "oiio:ColorSpace" = "sRGB": naming it makes OpenImageIO 3 load its colour
         # configuration, 45 ms a process (a tenth of a check), and adds nothing: it writes an
