@@ -196,3 +196,16 @@ def test_the_table_truth_is_made_while_the_child_runs_once_and_read_only():
     c = np.linspace(0.0, 1.0, size)
     np.testing.assert_array_equal(truth.t1_truth(m, eta, size),
                                   brdf.t1(c[:, None], c[None, :], m, eta))
+
+
+def test_a_check_reads_and_validates_each_scene_once(monkeypatch):
+    """The checker and the lesson's hooks share the Context's scenes: one validated load of each
+    scene a check (the early and numeric checks had each loaded them all again)."""
+    from playground.checking import checker
+    from playground.checking.lessons import Lesson
+    loads = []
+    real = Lesson.scene
+    monkeypatch.setattr(Lesson, "scene", lambda self, name, validate=True: (
+        loads.append(name) if validate else None) or real(self, name, validate))
+    assert checker.check(LESSON, LESSON.solution_dir, None, with_flip=False).passed
+    assert sorted(loads) == sorted(LESSON.scenes)

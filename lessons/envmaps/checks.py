@@ -168,8 +168,7 @@ def numeric_checks(ctx) -> list[Check]:
     msgs = {kind: _merge(r) for kind, r in results.items()}
     pts = ctx.lesson.points
     return [numeric_check(f"{kind}_map", msgs[kind], pts.get(f"{kind}_map", 2))
-            for kind in BUILDER if any(map_spec(ctx.lesson.scene(n))["kind"] == kind
-                                       for n in ctx.lesson.scenes)]
+            for kind in BUILDER if any(map_spec(sc)["kind"] == kind for sc in ctx.scenes)]
 
 
 # ---- the lookups: which modelled mistake explains the output -------------------------------------

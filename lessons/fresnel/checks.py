@@ -31,10 +31,6 @@ PROBE_DIFFUSE = (0.45, 0.25, 0.6)
 PROBE_SIZE = 256
 
 
-def _scenes(ctx):
-    return [ctx.lesson.scene(n) for n in ctx.lesson.scenes]
-
-
 def _label(fn, args) -> str:
     def one(a):
         return "(" + ", ".join(f"{x:g}" for x in a) + ")" if isinstance(a, tuple) else f"{a:g}"
@@ -175,7 +171,7 @@ def early_checks(ctx) -> list[Check]:
 
 def numeric_checks(ctx) -> list[Check]:
     pts = ctx.lesson.points
-    asked = requests(_scenes(ctx))
+    asked = requests(ctx.scenes)
     by_kind = {kind: [m for key, fn, args in asked if fn == f"{kind}_table"
                       for m in messages(_table_messages, ctx, key, fn, args)]
                for kind in ("dielectric", "conductor")}

@@ -25,10 +25,6 @@ SHADER_TOL, SHADER_BOUND = 2e-3, 0.02
 PROBE_ROWS = 256
 
 
-def _scenes(ctx):
-    return [ctx.lesson.scene(n) for n in ctx.lesson.scenes]
-
-
 def _tangent_messages(ctx, key, arrays, what) -> list[str]:
     positions, normals, uvs, faces = arrays
     got = ctx.numeric(ctx.output(key, what), what, ndim=2, length=len(positions))
@@ -168,14 +164,14 @@ def numeric_checks(ctx) -> list[Check]:
     jobs = [("probe/tangents", probe_mesh(), "tangent_frames on the probe mesh (mirrored, "
              "sheared UVs)")]
     jobs += [(f"{sc.name}/tangents", mesh_arrays(sc), f"tangent_frames for scene {sc.name}")
-             for sc in _scenes(ctx)]
+             for sc in ctx.scenes]
     tangent_msgs = [m for job in jobs for m in messages(_tangent_messages, ctx, *job)]
     bumps = [("probe/bump", probe_height(), PROBE_STRENGTH,
               f"height_to_normals(probe {probe_height().shape[0]} × {probe_height().shape[1]}, "
               f"{PROBE_STRENGTH:g})")]
     bumps += [(f"bump/{strength(sc):g}", wallpaper(), strength(sc),
                f"height_to_normals(wallpaper, {strength(sc):g})")
-              for sc in _scenes(ctx) if uses_student_bump(sc)]
+              for sc in ctx.scenes if uses_student_bump(sc)]
     bump_msgs = [m for job in dict((j[0], j) for j in bumps).values()
                  for m in messages(_bump_messages, ctx, *job)]
     return [numeric_check("tangents", tangent_msgs, pts.get("tangents", 2)),

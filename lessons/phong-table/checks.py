@@ -30,10 +30,6 @@ TABLE_TOL, COORD_TOL, SHADER_TOL = 1e-3, 1e-4, 0.01
 TABLE_BOUND, COORD_BOUND, SHADER_BOUND = 10 * TABLE_TOL, 10 * COORD_TOL, 2 * SHADER_TOL
 
 
-def _scenes(ctx):
-    return [ctx.lesson.scene(n) for n in ctx.lesson.scenes]
-
-
 def _table_messages(ctx, key, exponent, size) -> list[str]:
     what = f"phong_table({exponent:g}, {size})"
     t = ctx.numeric(ctx.output(key, what), what, ndim=1)
@@ -144,7 +140,7 @@ def early_checks(ctx) -> list[Check]:
 
 def numeric_checks(ctx) -> list[Check]:
     pts = ctx.lesson.points
-    table_msgs = [m for key, e, s in table_requests(_scenes(ctx))
+    table_msgs = [m for key, e, s in table_requests(ctx.scenes)
                   for m in messages(_table_messages, ctx, key, e, s)]
     jobs = []
     for model, lights in PROBE_LIGHTS.items():
@@ -152,7 +148,7 @@ def numeric_checks(ctx) -> list[Check]:
             n, _, v, _ = probe_inputs(light)
             jobs.append((f"probe/texcoords/{model}/{i}", n, light[None], v, model,
                          f"texcoords(…, model={model!r}) on test normals (light {i + 1})"))
-    for sc in _scenes(ctx):
+    for sc in ctx.scenes:
         if sc.render.get("path") == "vertex":
             s = rnd.setup(sc)
             jobs.append((f"{sc.name}/texcoords", s.mesh.normals, s.lights[0].direction[None],

@@ -163,7 +163,7 @@ def early_checks(ctx) -> list[Check]:
     shader = numeric_check("shader", messages(_shader_messages, ctx, shader="ts.frag"),
                            ctx.lesson.points.get("shader", 2), kind="shader")
     try:
-        for which, _, args in table_requests([ctx.lesson.scene(n) for n in ctx.lesson.scenes]):
+        for which, _, args in table_requests(ctx.scenes):
             (t1_truth if which == "t1" else t2_truth)(*args)
     except AnswerMissing:
         pass                    # a student pack without them: numeric_checks says so
@@ -172,7 +172,7 @@ def early_checks(ctx) -> list[Check]:
 
 def numeric_checks(ctx) -> list[Check]:
     pts = ctx.lesson.points
-    scenes = [ctx.lesson.scene(name) for name in ctx.lesson.scenes]
+    scenes = ctx.scenes
     t1_msgs, t2_msgs = [], []
     for which, key, args in table_requests(scenes):
         if which == "t1":

@@ -82,9 +82,9 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
     file_check, missing = check_files(lesson, submission)
     if file_check:
         checks.append(file_check)
-    scenes = [lesson.scene(n) for n in lesson.scenes]
-    handle = sandbox.start_for(lesson, submission) if started is False else started
     ctx = Context(lesson, submission, None, missing)
+    scenes = ctx.scenes
+    handle = sandbox.start_for(lesson, submission) if started is False else started
     try:
         # Everything that does not depend on the student's Python overlaps with the child's
         # work, the lesson's early checks (a shader probe) included.

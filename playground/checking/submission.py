@@ -5,6 +5,7 @@ fix, and :func:`render_submission` for a picture from a submission's files (refe
 """
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -105,6 +106,12 @@ class Context:
         self.lesson, self.submission, self.run, self.missing = lesson, submission, run, missing
         self.stats: dict = {}        # scene name -> what render() built (tables, bytes, passes)
         self._failed_glsl: dict = {}
+
+    @functools.cached_property
+    def scenes(self) -> list:
+        """The lesson's scenes in its order, validated: read once a check, for the checker and
+        every hook that asks (each had read and validated them again)."""
+        return [self.lesson.scene(n) for n in self.lesson.scenes]
 
     def output(self, key: str, what: str) -> np.ndarray:
         """A student call's result, or StudentError saying why there is none."""
