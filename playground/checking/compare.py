@@ -122,9 +122,9 @@ def _brightest_light(flat: np.ndarray, n: int) -> np.ndarray:
     of equal pixels a selection would keep (the algorithm's choice: asked two ways for the same
     top, argpartition kept different pixels, 0.1 % apart in one hint's figure, and numpy's SIMD
     paths may choose otherwise on another CPU or version; shared, the figures are within 0.04 %
-    of the old ones on the lessons' references and their mistakes). And
-    found from the negated values: asked for the top of a mostly black image, numpy's
-    introselect took 12× as long (1.2 ms against 0.1 on a 128² render)."""
+    of the old ones on the lessons' references and their mistakes). The n-th value is found
+    from the negated values: asked for the top of a mostly black image, numpy's introselect
+    took 12× as long (1.2 ms against 0.1 on a 128² render)."""
     lum = flat.sum(axis=0, dtype=np.float64)
     nth = -np.partition(-lum, n - 1)[n - 1]
     above = lum > nth

@@ -184,9 +184,9 @@ def all_lessons() -> list[Lesson]:
 def get(lesson_id: str) -> Lesson:
     # the folder of that name first: reading every lesson's metadata to find one was 6 ms of
     # each check, before the student's child could start
+    plain_name = Path(lesson_id).name == lesson_id and lesson_id not in ("", ".", "..")
     folder = root() / lesson_id
-    if Path(lesson_id).name == lesson_id not in (".", "..") and \
-            (folder / "lesson.toml").is_file():
+    if plain_name and (folder / "lesson.toml").is_file():
         lesson = load(folder)
         if lesson.id == lesson_id:
             return lesson

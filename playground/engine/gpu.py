@@ -12,6 +12,9 @@ import os
 import re
 
 _CTX = None
+# the GL libraries by soname (the loader finds them as the driver's own dependencies do):
+# ctypes.util.find_library runs ldconfig in a subprocess, 4–5 ms a call
+LIBGL, LIBEGL = "libGL.so.1", "libEGL.so.1"
 
 
 class GPUError(RuntimeError):
@@ -66,10 +69,9 @@ def context():
     else:
         import moderngl
         try:
-            # the libraries by soname: left to itself, glcontext finds each with find_library,
-            # which runs ldconfig in a subprocess (5 ms of every check for the two)
+            # left to itself, glcontext finds each library with find_library (LIBGL above)
             _CTX = moderngl.create_standalone_context(backend="egl", require=330,
-                                                      libgl="libGL.so.1", libegl="libEGL.so.1")
+                                                      libgl=LIBGL, libegl=LIBEGL)
         except Exception:
             try:                  # a system that names them otherwise: glcontext's own search
                 _CTX = moderngl.create_standalone_context(backend="egl", require=330)
@@ -114,10 +116,10 @@ def gl_function(name: str, *argtypes):
 @functools.lru_cache(maxsize=1)
 def _egl():
     """libEGL as ctypes sees it, loaded once: by its soname, which the context has loaded
-    already; ``find_library`` only where that fails (it runs ldconfig in a subprocess: 4 ms a
-    call, three calls in a check before this was kept)."""
+    already; ``find_library`` only where that fails (three calls a check before this was
+    kept)."""
     try:
-        egl = ctypes.CDLL("libEGL.so.1")
+        egl = ctypes.CDLL(LIBEGL)
     except OSError:
         egl = ctypes.CDLL(ctypes.util.find_library("EGL") or "libEGL.so")
     egl.eglGetProcAddress.restype = ctypes.c_void_p
