@@ -457,8 +457,9 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
                     str(Path(out) / "pictures")]
         for lesson_id in ["floor", *ids]:
             times: dict = {name: [] for name, _ in sides}
-            # CPU seconds of the check and every process it waited for (its sandboxed child):
-            # the machine's state moves them less than wall time
+            # CPU seconds of the check process (and what it reaps: bubblewrap, not the student's
+            # Python inside it, whose namespace hands nothing back — 3 ms measured): the
+            # machine's state moves them less than wall time
             cpu: dict = {name: [] for name, _ in sides}
             for name, root in sides:     # warms the OS file cache and each side's truth cache
                 subprocess.run(command(root, lesson_id), capture_output=True, cwd=root)
@@ -497,9 +498,9 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
     print(f"cold `playground check LESSON {what}` on {gpu.info()['renderer']}, medians of {runs} "
           f"runs{', alternating with ' + str(against) if against else ''}; floor: Python, "
           "numpy, OpenImageIO, moderngl and a GL context beside a sandboxed child importing "
-          "numpy, no lesson's work; cpu: user and system seconds of the check and the "
-          f"processes it waited for; target <= {CHECK_TARGET_S:g} s for every lesson: "
-          f"{'met' if ok else 'NOT met'}")
+          "numpy, no lesson's work; cpu: user and system seconds of the check process (not "
+          "of the sandboxed student's Python); target <= "
+          f"{CHECK_TARGET_S:g} s for every lesson: {'met' if ok else 'NOT met'}")
     return 0
 
 
