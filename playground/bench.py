@@ -434,13 +434,19 @@ with sandbox.spare_uid() as uid:
 
 
 def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
-                  against: Path | None = None) -> int:
+                  against: Path | None = None, env: dict | None = None,
+                  floor_env: dict | None = None) -> int:
     """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images
     written), for each lesson (default: all). ``fresh``: every run checks a copy of the solution
     whose GLSL ends in a comment of its own, so Mesa's shader cache has never seen it (a
     student's check after an edit). ``against``: another checkout of the playground (an older
-    commit, say) checked the same way, run for run alternating with this one, with the ratio."""
+    commit, say) checked the same way, run for run alternating with this one, with the ratio.
+    ``env``: the environment every timed process starts with (the user's shell's: each side's
+    program sets its own defaults, so a comparison with an older commit shows what they change);
+    ``floor_env``: what the floor's process adds where ``env`` lacks it (what a check sets)."""
     import uuid
+    env = dict(os.environ if env is None else env)
+    floor = {**{k: v for k, v in (floor_env or {}).items() if k not in env}, **env}
     sides = [("this", lessons.REPO)] + ([("against", Path(against).resolve())] if against else [])
     ids = list(lesson_ids or [l.id for l in lessons.all_lessons()])
     rows, ok = [], True
@@ -462,13 +468,15 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
             # machine's state moves them less than wall time
             cpu: dict = {name: [] for name, _ in sides}
             for name, root in sides:     # warms the OS file cache and each side's truth cache
-                subprocess.run(command(root, lesson_id), capture_output=True, cwd=root)
+                subprocess.run(command(root, lesson_id), capture_output=True, cwd=root,
+                               env=floor if lesson_id == "floor" else env)
             for _ in range(runs):
                 for name, root in sides:
                     cmd = command(root, lesson_id)
                     before = resource.getrusage(resource.RUSAGE_CHILDREN)
                     t = time.perf_counter()
-                    r = subprocess.run(cmd, capture_output=True, text=True, cwd=root)
+                    r = subprocess.run(cmd, capture_output=True, text=True, cwd=root,
+                                       env=floor if lesson_id == "floor" else env)
                     times[name].append(time.perf_counter() - t)
                     after = resource.getrusage(resource.RUSAGE_CHILDREN)
                     cpu[name].append(after.ru_utime - before.ru_utime

@@ -456,7 +456,8 @@ def cmd_bench(a) -> int:
         if a.against and not (Path(a.against) / "playground" / "cli.py").is_file():
             raise UsageError(f"--against {a.against}: not a checkout of the playground (no "
                              "playground/cli.py in it); make one with `git worktree add DIR REV`.")
-        return check_latency(a.runs, [l.id for l in chosen], fresh=a.fresh, against=a.against)
+        return check_latency(a.runs, [l.id for l in chosen], fresh=a.fresh, against=a.against,
+                             env=shell_env(), floor_env=ONE_BLAS_THREAD)
     if a.frames:
         from .bench import frames
         return frames(a.size, a.repeats)
@@ -667,12 +668,33 @@ def main(argv=None) -> int:
         return _exit_code(exc)
 
 
+# One BLAS thread, unless the user's environment says otherwise. OpenBLAS starts a thread per
+# core when numpy is imported, and each spins for about 0.1 s of CPU waiting for work that never
+# comes (`import numpy`: 0.22 s of CPU, 0.11 s with one thread); on two cores that spin takes the
+# core the student's child, the rasteriser and the pictures' thread need. Nothing this program
+# multiplies gains from a second thread (the prefilter's products took the same time with one).
+# The student's child gets the same (bwrap's and the plain child's environments).
+ONE_BLAS_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+_DEFAULTED: list[str] = []          # the keys of ONE_BLAS_THREAD that run() set itself
+
+
+def shell_env() -> dict:
+    """This process's environment as the user's shell gave it, without :func:`run`'s defaults:
+    what a benchmark hands the programs it times, each of which then sets its own."""
+    return {k: v for k, v in os.environ.items() if k not in _DEFAULTED}
+
+
 def run() -> None:
-    """The program: :func:`main`, then out without the interpreter's teardown (freeing every
+    """The program: :func:`main` (numpy not yet imported: one BLAS thread, see
+    :data:`ONE_BLAS_THREAD`), then out without the interpreter's teardown (freeing every
     module, numpy's and the GL driver's state: 25–30 ms of a 0.5 s check, measured) once what
     must happen at exit has: output flushed, every thread joined, the ``atexit`` functions run
     (the sandbox's: no child or temporary folder outlives us). In-process callers (the tests)
     call :func:`main` and keep their interpreter."""
+    for key, value in ONE_BLAS_THREAD.items():
+        if key not in os.environ:
+            os.environ[key] = value
+            _DEFAULTED.append(key)
     code = main()
     import atexit
     import threading

@@ -122,3 +122,25 @@ def test_check_latency_against_another_checkout(capsys):
     assert "target <= 0.5 s for every lesson" in out
     assert cli.main(["bench", "--check-latency", "--against", "/nonexistent-checkout"]) == 2
     assert "not a checkout of the playground" in capsys.readouterr().err
+
+
+def test_check_latency_times_each_process_in_the_users_environment(monkeypatch, capsys):
+    """The timed checks start with the environment given (the user's shell's, so each side's
+    program sets its own defaults); the floor's process adds the defaults a check sets, where
+    that environment lacks them."""
+    import subprocess
+    seen = []
+
+    def fake_run(cmd, **kw):
+        seen.append(("floor" if "-c" in cmd else "check", kw["env"]))
+        return subprocess.CompletedProcess(cmd, 0, "", "")
+    monkeypatch.setattr(bench.subprocess, "run", fake_run)
+    shell = {"PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "3"}
+    assert bench.check_latency(1, ["phong-table"], env=shell,
+                               floor_env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}) == 0
+    capsys.readouterr()
+    floors = [e for what, e in seen if what == "floor"]
+    checks = [e for what, e in seen if what == "check"]
+    assert floors and checks
+    assert all(e == {**shell, "OPENBLAS_NUM_THREADS": "1"} for e in floors)
+    assert all(e == shell for e in checks)

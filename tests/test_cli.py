@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from playground.engine import images
+from playground import cli
 from playground.checking import lessons
 
 SOLUTION = lessons.get("phong-table").solution_dir
@@ -283,3 +284,30 @@ def test_the_program_ends_with_everything_done_and_nothing_left(tmp_path):
     assert all((tmp_path / "pics" / f"{s}.png").is_file() and
                (tmp_path / "pics" / f"{s}_yours.exr").is_file() for s in scenes)
     assert list(tmp.iterdir()) == []
+
+
+def _blas_env_seen(extra: dict) -> list[str]:
+    """What `playground` sees when its main() runs: each BLAS key's value, whether numpy was
+    imported yet, and what a benchmark would hand the processes it times (shell_env)."""
+    import os
+    code = ("import os, sys\n"
+            "from playground import cli\n"
+            "def main():\n"
+            "    print(os.environ.get('OPENBLAS_NUM_THREADS'), os.environ.get('OMP_NUM_THREADS'),\n"
+            "          'numpy' in sys.modules, cli.shell_env().get('OPENBLAS_NUM_THREADS'))\n"
+            "    return 0\n"
+            "cli.main = main\n"
+            "cli.run()\n")
+    env = {k: v for k, v in os.environ.items() if k not in cli.ONE_BLAS_THREAD}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                       env={**env, **extra})
+    assert r.returncode == 0, r.stderr
+    return r.stdout.split()
+
+
+def test_the_program_runs_one_blas_thread_unless_told_otherwise():
+    """`playground` sets one BLAS thread before numpy is imported (OpenBLAS's idle threads spin
+    a core's worth of CPU for 0.1 s after the import); a value the user set stays, and what a
+    benchmark hands its timed processes is the user's environment, not these defaults."""
+    assert _blas_env_seen({}) == ["1", "1", "False", "None"]
+    assert _blas_env_seen({"OPENBLAS_NUM_THREADS": "4"}) == ["4", "1", "False", "4"]
