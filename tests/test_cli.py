@@ -74,16 +74,25 @@ def test_every_image_check_names_its_pictures_and_an_unwritable_folder_is_one_pa
     assert "--no-images" in r.stderr
 
 
-def test_a_check_writes_its_pictures_in_order_and_imports_no_logging(tmp_path):
-    """The pictures' writer thread: jobs run in the order given, a failed one raises in the
-    caller's thread at result(), close() waits for all; and a whole check imports neither
-    concurrent.futures nor logging (10–12 ms of every check, for one thread)."""
+def test_a_check_writes_every_picture_once_and_imports_no_logging(tmp_path):
+    """The pictures' writer thread: every job runs once, a failed one raises in the caller's
+    thread at result(), close() waits for all — and writes what is left itself, beside the
+    thread (here the thread's job waits for the last one, which only close() can reach in
+    time); and a whole check imports neither concurrent.futures nor logging (10–12 ms of
+    every check, for one thread)."""
+    import threading
+    import time
     from playground.checking.checker import _Writer
-    writer, done = _Writer(), []
+    writer, done, gate = _Writer(), [], threading.Event()
+    first = writer.submit(lambda: done.append("first") if gate.wait(20) else None)
     jobs = [writer.submit(done.append, i) for i in range(5)]
     broken = writer.submit(lambda: 1 / 0)
+    writer.submit(gate.set)
+    t = time.perf_counter()
     writer.close()
-    assert done == list(range(5)) and [j.result() for j in jobs] == [None] * 5
+    assert time.perf_counter() - t < 10
+    assert sorted(done, key=str) == [0, 1, 2, 3, 4, "first"]
+    assert [j.result() for j in [first, *jobs]] == [None] * 6
     with pytest.raises(ZeroDivisionError):
         broken.result()
     code = ("import sys; from playground import cli\n"

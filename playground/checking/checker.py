@@ -6,7 +6,7 @@ check per scene against the committed reference.
 """
 from __future__ import annotations
 
-import queue
+import collections
 import threading
 import time
 from dataclasses import dataclass, field
@@ -119,30 +119,54 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
 
 
 class _Writer:
-    """One thread that writes a check's pictures, in order, while the next scene renders
-    (OpenImageIO lets go of the GIL): 10–15 % of a check had been PNG and EXR writing. Not
-    concurrent.futures, whose import brings logging's: 10–12 ms of every check."""
+    """One thread that writes a check's pictures, in the order given, while the next scene
+    renders (OpenImageIO lets go of the GIL): 10–15 % of a check had been PNG and EXR writing.
+    Not concurrent.futures, whose import brings logging's: 10–12 ms of every check.
+
+    A scene's pictures take about as long as its render and comparison, so the thread is
+    still behind when the last scene is compared: :meth:`close` then writes what is left
+    beside it, from the other end of the queue (the pictures are files of their own)."""
 
     def __init__(self):
-        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self._jobs: collections.deque = collections.deque()
+        self._ready = threading.Semaphore(0)
         self._thread = threading.Thread(target=self._work, name="check-pictures", daemon=True)
         self._thread.start()
 
+    @staticmethod
+    def _run(job) -> None:
+        written, fn, args = job
+        try:
+            written.value = fn(*args)
+        except BaseException as exc:          # raised by result(), in the check's thread
+            written.error = exc
+
     def _work(self) -> None:
-        while (job := self._jobs.get()) is not None:
-            written, fn, args = job
+        while True:
+            self._ready.acquire()
             try:
-                written.value = fn(*args)
-            except BaseException as exc:          # raised by result(), in the check's thread
-                written.error = exc
+                job = self._jobs.popleft()
+            except IndexError:                # taken by close(): nothing left
+                return
+            if job is None:
+                return
+            self._run(job)
 
     def submit(self, fn, *args) -> "_Written":
         written = _Written()
-        self._jobs.put((written, fn, args))
+        self._jobs.append((written, fn, args))
+        self._ready.release()
         return written
 
     def close(self) -> None:
-        self._jobs.put(None)
+        while True:                           # deque's pops are atomic: no job runs twice
+            try:
+                job = self._jobs.pop()
+            except IndexError:
+                break
+            self._run(job)
+        self._jobs.append(None)
+        self._ready.release()
         self._thread.join()
 
 
