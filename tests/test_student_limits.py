@@ -177,3 +177,18 @@ def test_the_folders_bubblewrap_makes_above_binds_are_opened_and_no_others():
     opened = out[2::3]
     assert set(opened) == {"/w", "/w/a/b", "/tmp/g"}        # /w/a is a --dir of its own
     assert [p.count("/") for p in opened] == sorted(p.count("/") for p in opened)
+
+
+@pytest.mark.parametrize("sandboxed", MODES, ids=lambda s: "bwrap" if s else "plain")
+def test_the_child_leaves_when_its_results_are_out(sub, sandboxed):
+    """The student's process ends without the interpreter's teardown once its results are
+    handed back: what the code printed is there, what it registered to run at exit and the
+    thread it left running do not run (the check no longer waits for them)."""
+    edit(sub / "phong.py", "import numpy as np\n",
+         "import numpy as np\nimport atexit, threading, time\nprint('printed at import')\n"
+         "atexit.register(lambda: print('AT EXIT'))\n"
+         "threading.Thread(target=lambda: (time.sleep(3), print('LATE THREAD'))).start()\n")
+    v = check_in(sub, sandboxed)
+    assert v.passed and "printed at import" in v.log, v.log
+    assert "AT EXIT" not in v.log and "LATE THREAD" not in v.log, v.log
+    assert get(v, "table").passed

@@ -228,5 +228,19 @@ def _short(a) -> str:
     return repr(a)
 
 
+def leave() -> None:
+    """Out as soon as the results are handed back, without the interpreter's teardown (numpy's
+    and every module's: 20–25 ms, which the check waited for: its wait for this process ended
+    after it, not at the last result): what the student's code printed is flushed first, and
+    nothing it registered to run at exit, nor any thread it left running, runs any longer."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):     # closed or broken by the student's code: nothing to keep
+            pass
+    os._exit(0)
+
+
 if __name__ == "__main__":
     main(sys.argv[1], hold="--hold" in sys.argv[2:])
+    leave()
