@@ -491,6 +491,10 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
             ok &= med <= CHECK_TARGET_S or lesson_id == "floor"
             row = f"{lesson_id:18} {med:6.3f} s (min {min(times['this']):.3f}, max " \
                   f"{max(times['this']):.3f})"
+            if lesson_id == "floor":
+                floor_s = med
+            else:            # the lesson's own work: what the machine's state moves least
+                row += f"   floor + {med - floor_s:.3f} s"
             if against:
                 other = statistics.median(times["against"])
                 row += f"   against {other:6.3f} s: {med / other:.2f}×"
@@ -506,7 +510,8 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
     print(f"cold `playground check LESSON {what}` on {gpu.info()['renderer']}, medians of {runs} "
           f"runs{', alternating with ' + str(against) if against else ''}; floor: Python, "
           "numpy, OpenImageIO, moderngl and a GL context beside a sandboxed child importing "
-          "numpy, no lesson's work; cpu: user and system seconds of the check process (not "
+          "numpy, no lesson's work (floor + …: the lesson's own work, this median less the "
+          "floor's); cpu: user and system seconds of the check process (not "
           "of the sandboxed student's Python); target <= "
           f"{CHECK_TARGET_S:g} s for every lesson: {'met' if ok else 'NOT met'}")
     return 0

@@ -117,6 +117,7 @@ def test_check_latency_against_another_checkout(capsys):
     row = next(line for line in out.splitlines() if line.startswith("phong-table"))
     floor = next(line for line in out.splitlines() if line.startswith("floor "))
     assert " s (min " in row and "against" in row and row.endswith("×") and " cpu " in row
+    assert " floor + " in row and " floor + " not in floor
     assert " s (min " in floor and "against" in floor and floor.endswith("×")
     assert "floor: Python, numpy, OpenImageIO, moderngl and a GL context" in out
     assert "target <= 0.5 s for every lesson" in out
