@@ -192,3 +192,8 @@ def test_the_child_leaves_when_its_results_are_out(sub, sandboxed):
     assert v.passed and "printed at import" in v.log, v.log
     assert "AT EXIT" not in v.log and "LATE THREAD" not in v.log, v.log
     assert get(v, "table").passed
+    # a student's code that leaves sys.stdout something without flush(): still no traceback
+    edit(sub / "phong.py", "print('printed at import')\n",
+         "print('printed at import')\nimport sys\nsys.stdout = object()\n")
+    v = check_in(sub, sandboxed)
+    assert v.passed and "printed at import" in v.log and "Traceback" not in v.log, v.log

@@ -233,10 +233,10 @@ def leave() -> None:
     and every module's: 20–25 ms, which the check waited for: its wait for this process ended
     after it, not at the last result): what the student's code printed is flushed first, and
     nothing it registered to run at exit, nor any thread it left running, runs any longer."""
-    for stream in (sys.stdout, sys.stderr):
-        try:
+    for stream in (sys.stdout, sys.stderr, sys.__stdout__, sys.__stderr__):
+        try:                              # the student's code may have replaced or closed them
             stream.flush()
-        except (OSError, ValueError):     # closed or broken by the student's code: nothing to keep
+        except Exception:  # noqa: BLE001 - nothing left to keep there
             pass
     os._exit(0)
 
