@@ -670,10 +670,11 @@ def main(argv=None) -> int:
 
 # One BLAS thread, unless the user's environment says otherwise. OpenBLAS starts a thread per
 # core when numpy is imported, and each spins for about 0.1 s of CPU waiting for work that never
-# comes (`import numpy`: 0.22 s of CPU, 0.11 s with one thread); on two cores that spin takes the
-# core the student's child, the rasteriser and the pictures' thread need. Nothing this program
-# multiplies gains from a second thread (the prefilter's products took the same time with one).
-# The student's child gets the same (bwrap's and the plain child's environments).
+# comes (`time python -c "import numpy"`: 0.18–0.23 s of CPU, 0.12 s with one thread); on two
+# cores that spin takes the core the student's child, the rasteriser and the pictures' thread
+# need. A check's products are small; the heaviest this program has (the float64 prefiltering of
+# `playground bench glossy --quick`) took the same time with one thread, within the machine's
+# noise. The student's child gets the same (bwrap's and the plain child's environments).
 ONE_BLAS_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 _DEFAULTED: list[str] = []          # the keys of ONE_BLAS_THREAD that run() set itself
 

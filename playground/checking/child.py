@@ -230,9 +230,9 @@ def _short(a) -> str:
 
 def leave() -> None:
     """Out as soon as the results are handed back, without the interpreter's teardown (numpy's
-    and every module's: 20–25 ms, which the check waited for: its wait for this process ended
-    after it, not at the last result): what the student's code printed is flushed first, and
-    nothing it registered to run at exit, nor any thread it left running, runs any longer."""
+    and every module's, which the check waited for: its wait for this process ends when the
+    process does, not at the last result): what the student's code printed is flushed first,
+    and nothing it registered to run at exit, nor any thread it left running, runs any longer."""
     for stream in (sys.stdout, sys.stderr, sys.__stdout__, sys.__stderr__):
         try:                              # the student's code may have replaced or closed them
             stream.flush()
