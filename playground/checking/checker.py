@@ -6,7 +6,7 @@ check per scene against the committed reference.
 """
 from __future__ import annotations
 
-import collections
+import queue
 import threading
 import time
 from dataclasses import dataclass, field
@@ -125,11 +125,10 @@ class _Writer:
 
     A scene's pictures take about as long as its render and comparison, so the thread is
     still behind when the last scene is compared: :meth:`close` then writes what is left
-    beside it, from the other end of the queue (the pictures are files of their own)."""
+    beside it, taking jobs from the same queue (the pictures are files of their own)."""
 
     def __init__(self):
-        self._jobs: collections.deque = collections.deque()
-        self._ready = threading.Semaphore(0)
+        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
         self._thread = threading.Thread(target=self._work, name="check-pictures", daemon=True)
         self._thread.start()
 
@@ -142,31 +141,22 @@ class _Writer:
             written.error = exc
 
     def _work(self) -> None:
-        while True:
-            self._ready.acquire()
-            try:
-                job = self._jobs.popleft()
-            except IndexError:                # taken by close(): nothing left
-                return
-            if job is None:
-                return
+        while (job := self._jobs.get()) is not None:
             self._run(job)
 
     def submit(self, fn, *args) -> "_Written":
         written = _Written()
-        self._jobs.append((written, fn, args))
-        self._ready.release()
+        self._jobs.put((written, fn, args))
         return written
 
     def close(self) -> None:
-        while True:                           # deque's pops are atomic: no job runs twice
+        while True:                           # each job is taken once, by one of the two
             try:
-                job = self._jobs.pop()
-            except IndexError:
+                job = self._jobs.get_nowait()
+            except queue.Empty:
                 break
             self._run(job)
-        self._jobs.append(None)
-        self._ready.release()
+        self._jobs.put(None)
         self._thread.join()
 
 
