@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from .checking import lessons
+from .checking import ONE_BLAS_THREAD, lessons
 
 OUT = Path("out")
 
@@ -668,15 +668,7 @@ def main(argv=None) -> int:
         return _exit_code(exc)
 
 
-# One BLAS thread, unless the user's environment says otherwise. OpenBLAS starts a thread per
-# core when numpy is imported, and each spins for about 0.1 s of CPU waiting for work that never
-# comes (`time python -c "import numpy"`: 0.18–0.23 s of CPU, 0.12 s with one thread); on two
-# cores that spin takes the core the student's child, the rasteriser and the pictures' thread
-# need. A check's products are small; the heaviest this program has (the float64 prefiltering of
-# `playground bench glossy --quick`) took the same time with one thread, within the machine's
-# noise. The student's child gets the same (bwrap's and the plain child's environments).
-ONE_BLAS_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-_DEFAULTED: list[str] = []          # the keys of ONE_BLAS_THREAD that run() set itself
+_DEFAULTED: list[str] = []      # the keys of checking.ONE_BLAS_THREAD that run() set itself
 
 
 def shell_env() -> dict:
@@ -687,8 +679,8 @@ def shell_env() -> dict:
 
 def run() -> None:
     """The program: :func:`main` (numpy not yet imported: one BLAS thread, see
-    :data:`ONE_BLAS_THREAD`), then out without the interpreter's teardown (freeing every
-    module, numpy's and the GL driver's state: 25–30 ms of a 0.5 s check, measured) once what
+    :data:`playground.checking.ONE_BLAS_THREAD`), then out without the interpreter's teardown
+    (freeing every module, numpy's and the GL driver's state: 25–30 ms of a 0.5 s check) once what
     must happen at exit has: output flushed, every thread joined, the ``atexit`` functions run
     (the sandbox's: no child or temporary folder outlives us). In-process callers (the tests)
     call :func:`main` and keep their interpreter."""

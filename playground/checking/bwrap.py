@@ -28,6 +28,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from . import ONE_BLAS_THREAD
+
 PACKAGE = Path(__file__).resolve().parents[1]          # .../playground
 # What the student's sandbox gets of this package: the engine (scene set-up, meshes, cameras),
 # the child itself, and the optics module that lessons' inputs are made with (environments) —
@@ -165,8 +167,7 @@ def _gpu_binds() -> list[str]:
 def _env(extra: dict) -> list[str]:
     env = {k: v for k, v in os.environ.items() if k.startswith(PASS_ENV)}
     env.update({"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8", "PYTHONDONTWRITEBYTECODE": "1",
-                "PYTHONPATH": str(PACKAGE.parent), "OPENBLAS_NUM_THREADS": "1",
-                "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"})
+                "PYTHONPATH": str(PACKAGE.parent), "MPLBACKEND": "Agg", **ONE_BLAS_THREAD})
     env.update(extra)
     args = ["--clearenv"]
     for k, v in env.items():

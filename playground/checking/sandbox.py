@@ -24,7 +24,7 @@ import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import bwrap, frames
+from . import ONE_BLAS_THREAD, bwrap, frames
 
 PACKAGE_PARENT = Path(__file__).resolve().parents[2]
 MAX_FILE_BYTES = 4 << 20          # a student file larger than this is not copied (nor read)
@@ -259,9 +259,8 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
         env = None
     else:
         cmd = argv
-        env = child_env(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
-                        PYTHONDONTWRITEBYTECODE="1", HOME=str(workdir), MPLBACKEND="Agg",
-                        PLAYGROUND_RESULTS_FD=str(results_w))
+        env = child_env(**ONE_BLAS_THREAD, PYTHONDONTWRITEBYTECODE="1", HOME=str(workdir),
+                        MPLBACKEND="Agg", PLAYGROUND_RESULTS_FD=str(results_w))
     try:
         proc = subprocess.Popen(cmd, stdin=subprocess.PIPE if hold else subprocess.DEVNULL,
                                 stdout=log_w, stderr=log_w,
