@@ -95,7 +95,7 @@ def test_sharpening_removes_the_lookups_blur():
     ref = pf.brute_force(src, 100.0, axis_dirs=pf.output_dirs("paraboloid", 64)[inside])
     err = {}
     for sharpen in (False, True):
-        pipe = passes.prefilter_pipeline(_solution(), "paraboloid", sharpen=sharpen)
+        pipe = passes.prefilter_pipeline(_solution(), sharpen=sharpen)
         m = passes._prefilter_pass(pipe, passes._source_bindings("soft_sun", 64), 100.0,
                                    "paraboloid", 64, 2048, 64)
         d = m[inside] - ref

@@ -53,7 +53,7 @@ def lobe_sized(ctx, exponent, res, environment="soft_sun", source_res=128) -> np
     Here, not in passes.py: the student pack, which holds passes.py, leaves prefilter out."""
     passes = lessons.get("glossy").module("passes")
     side, samples = pf.sized(exponent, res)
-    m = passes._prefilter_pass(passes.prefilter_pipeline(ctx, "paraboloid", sharpen=True),
+    m = passes._prefilter_pass(passes.prefilter_pipeline(ctx, sharpen=True),
                                passes._source_bindings(environment, source_res), exponent,
                                "paraboloid", side, samples, source_res)
     return m if side == res else pf.resample(m, res).astype(np.float32)
@@ -89,7 +89,7 @@ def methods(res: int, quick: bool) -> list[dict]:
                          **_errors(sh[pick], ref), "family": "9 SH"})
         for k in SAMPLES[:2] if quick else SAMPLES:
             def gpu():                     # the pass itself, not the cache
-                pipe = passes.prefilter_pipeline(ctx, "paraboloid")
+                pipe = passes.prefilter_pipeline(ctx)
                 return passes._prefilter_pass(pipe, passes._source_bindings("soft_sun", res), n,
                                               "paraboloid", res, k, res)
             s, m = _best(gpu)
@@ -119,7 +119,7 @@ def blur_floor(res: int, n: float = 200.0, samples: int = 4096) -> list[dict]:
                          axis_dirs=pf.output_dirs("paraboloid", res)[inside])
     out = []
     for sharpen in (False, True):
-        m = passes._prefilter_pass(passes.prefilter_pipeline(ctx, "paraboloid", sharpen),
+        m = passes._prefilter_pass(passes.prefilter_pipeline(ctx, sharpen),
                                    passes._source_bindings("soft_sun", res), n, "paraboloid",
                                    res, samples, res)
         out.append({"res": res, "n": n, "samples": samples, "sharpened": sharpen,

@@ -24,11 +24,15 @@ TOL = {"lobe": 5e-4, "sample": 3e-4, "lod": 2e-3, "shade": 2e-3}
 EXPONENTS = np.array([0.0, 0.5, 1.0, 3.0, 7.0, 13.0, 33.0, 60.0, 150.0, 420.0, 1000.0])
 PROBE_SIZE = 256
 # the prefilter probe: an environment, source size, map sizes, exponents and a sample count
-# that no scene has (the sharp-sunned default environment: the hard case of a tiny bright source)
-MAP_PROBES = (("paraboloid", 32, 7.0), ("paraboloid", 32, 60.0), ("cube", 24, 150.0))
+# that no scene has (the sharp-sunned default environment: the hard case of a tiny bright source).
+# The maps are small: the error of filtered importance sampling is per texel, so 2 × 16² texels
+# tell it as well as 2 × 32² (solution 0.96 % against 1.08 % at n = 60), in a quarter of the
+# student's GPU time (the three maps: 70 ms against 170 ms on llvmpipe); n = 7, whose seam is
+# the hardest, keeps 2 × 24² (seam 0.19 %; 0.37 % at 2 × 20²)
+MAP_PROBES = (("paraboloid", 24, 7.0), ("paraboloid", 16, 60.0), ("cube", 12, 150.0))
 MAP_ENV, MAP_SOURCE_RES, MAP_SAMPLES = "default", 128, 1024
 # relative RMS error over the map against the brute-force filter, and the seam's jump beyond
-# the reference's; the solution's, measured (tests/test_glossy_lesson.py): 1.1-2.2 % and 0.1 %
+# the reference's; the solution's, measured (tests/test_glossy_lesson.py): 1.0-2.0 % and 0.2 %
 MAP_TOL = {"rms": 0.03, "seam": 0.02}
 
 

@@ -80,7 +80,7 @@ def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environmen
     Cached (memory and disk, :mod:`playground.engine.cache`) keyed by the GLSL that makes it
     (the student's file and the lesson's), the renderer, source, lobe, resolution and sample
     count: a scene re-render does not re-filter, an edit of the student's file does."""
-    pipe = prefilter_pipeline(ctx, kind)
+    pipe = prefilter_pipeline(ctx)
     code = hashlib.sha256("\0".join(src.text for src in pipe.fragment).encode()).hexdigest()
     # the source first, cached or not: a student pack's recording must see it asked for, and
     # the key names it by its texels' digest
@@ -93,12 +93,14 @@ def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environmen
         pipe, textures, exponent, kind, res, samples, source_res))
 
 
-def prefilter_pipeline(ctx, kind: str, sharpen: bool = False) -> Pipeline:
-    """The prefilter pass's pipeline for an output map kind (a constant of it); ``sharpen``
-    makes up for the bilinear lookups' blur (prefilter_main.frag; the benchmark's lobe-sized
-    method), which the scenes' maps do not."""
+def prefilter_pipeline(ctx, sharpen: bool = False) -> Pipeline:
+    """The prefilter pass's pipeline; ``sharpen`` makes up for the bilinear lookups' blur
+    (prefilter_main.frag; the benchmark's lobe-sized method), which the scenes' maps do not.
+    The output map's kind stays a uniform: one program filters paraboloids and cubes alike, where
+    a constant of it made a second program for LLVM to compile on every edit of the student's
+    file (about 0.1 s on llvmpipe) to save a few instructions a texel beside the sample loop."""
     return _pipeline(ctx, "prefilter_main.frag", vertex=(rnd.FULLSCREEN_VERT,)).specialised(
-        {"u_out_kind": KIND_ID[kind], "u_sharpen": int(sharpen)})
+        {"u_sharpen": int(sharpen)})
 
 
 def _prefilter_pass(pipe, textures, exponent, kind, res, samples, source_res) -> np.ndarray:
@@ -225,11 +227,13 @@ def probe(ctx, which: int, a, b, uniforms=None) -> np.ndarray:
     own = list(texs.values())
     try:
         u = dict(uniforms or {})
-        if which == 3:
-            fres = Texture(fresnel_table(float(u["u_eta"]), FRESNEL_SIZE)[None])
-            own.append(fres)
-            texs["u_fresnel"] = fres
-            u["u_fresnel_size"] = float(FRESNEL_SIZE)
+        # bound for every probe, not only shade()'s: llvmpipe compiles a program once per set of
+        # textures its samplers see, and an unbound u_fresnel sees unit 0's (about 80 ms more
+        # LLVM for every edit of the student's file)
+        fres = Texture(fresnel_table(float(u.get("u_eta", 1.5)), FRESNEL_SIZE)[None])
+        own.append(fres)
+        texs["u_fresnel"] = fres
+        u["u_fresnel_size"] = float(FRESNEL_SIZE)
         run(Pass(pipe, target, rnd.fullscreen_quad(), depth_test=False,
                  textures={k: (t, Sampler("linear" if k == "u_fresnel" else "nearest"))
                            for k, t in texs.items()},
