@@ -303,4 +303,5 @@ def test_a_scene_sized_by_its_error_budget_gets_enough_entries_and_not_many_more
             assert bench.table_error(m, "uniform cos δ (1999)", n) <= e, (m, e, n)
             assert n <= 2 * bench.entries_for(m, "uniform cos δ (1999)", e), (m, e, n)
     sc = lesson.scene("torus_m010")
-    assert calls.table_size(sc) == calls.entries_for_error(0.1, sc.table["error"]) == 1001
+    assert calls.entries_for_error(0.1, sc.table["error"]) == 1001
+    assert calls.table_size(sc) == 1024          # the next power of two

@@ -48,7 +48,7 @@ WRONG = {
     "shader_diffuse_one_channel": {"shader": "uses one of its channels (.r)"},
     "t2_edge_not_zero": {"t2": "T2 must be 0 where cos β = 0"},
     "g1_k_equals_m": {"t2": "k is m √(2/π), not m"},
-    "t1_size_ignored_256": {"t1": "fewer than the 1001 × 1001 asked for"},
+    "t1_size_ignored_256": {"t1": "fewer than the 1024 × 1024 asked for"},
     "t1_eta_ignored": {"t1": "ignores the eta argument"},
     "texcoords_first_view": {"texcoords": "one view direction for every vertex"},
     "texcoords_clamped": {"texcoords": "clamped to [0, 1]"},

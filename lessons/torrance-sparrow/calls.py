@@ -68,11 +68,15 @@ def entries_for_error(m, error) -> int:
 
 
 def table_size(scene) -> int:
-    """The scene's table size: ``[table] error`` sizes it for the roughness (entries_for_error),
-    else ``[table] size``."""
+    """The scene's table size: ``[table] error`` sizes it for the roughness (entries_for_error,
+    rounded up to a power of two), else ``[table] size``. A power of two, as OpenGL 1.2's
+    textures had to be: llvmpipe also compiles a program again for textures whose sizes differ
+    in being powers of two (a sampler's wrap code depends on it), so scenes whose tables all
+    are share one compile of the student's shader (40–50 ms after every edit)."""
     error = scene.table.get("error")
     if error is not None:
-        return entries_for_error(float(scene.material["roughness"]), float(error))
+        n = entries_for_error(float(scene.material["roughness"]), float(error))
+        return 1 << (n - 1).bit_length()
     return int(scene.table.get("size", 128))
 
 

@@ -27,10 +27,12 @@ from .truth import (COORD_MISTAKES, SHADER_MISTAKES, coords_truth,
 # scenes have, so T1 arrives as a single row (1 × N texels), as the renderer uploads it there.
 # Both: m and η other than the scenes', a coloured light brighter than 1, coloured and distinct
 # material terms, k_s ≠ 1; so a hard-coded size, a missing or misplaced colour or two swapped
-# uniforms change the answer.
+# uniforms change the answer. T1 is a power of two in both (512², 1 × 2048): llvmpipe compiles the
+# probe again where a texture's sizes differ in being powers of two (T1's one row is one), 50–100
+# ms after every edit of the student's file.
 PROBE_M, PROBE_ETA = 0.3, 1.45
-PROBE_A_SIZES = (200, 96)                  # T1 N×N, T2 N×N
-PROBE_B_SIZES = (144, 232)                 # T1 1×N, T2 N×N
+PROBE_A_SIZES = (512, 96)                  # T1 N×N, T2 N×N
+PROBE_B_SIZES = (2048, 232)                # T1 1×N, T2 N×N
 PROBE_A_LIGHTS = PROBE_LIGHTS + (normalize([-0.5, 0.7, 0.5]), normalize([0.2, -0.9, 0.4]))
 PROBE_B_LIGHT, PROBE_B_VIEW = normalize([-0.55, 0.35, 0.75]), normalize([0.4, 0.15, 0.9])
 PROBE_MATERIAL = {"ambient": [0.03, 0.02, 0.05], "diffuse": [0.12, 0.3, 0.06],
@@ -56,8 +58,8 @@ def _table_messages(ctx, which, key, args, truth_fn, mistakes) -> list[str]:
     size = t.shape[0]                                   # a finer table is judged as it is
     truth = truth_fn(size)
     diff = np.subtract(t, truth)
-    np.abs(diff, out=diff)              # in place: a 1001² table's differences are 8 MB
-    if diff.max() <= TABLE_RTOL:        # within the tolerance's floor everywhere: a 1001² table
+    np.abs(diff, out=diff)              # in place: a 1024² table's differences are 8 MB
+    if diff.max() <= TABLE_RTOL:        # within the tolerance's floor everywhere: a 1024² table
         return []                       # passes without two more arrays its size
     tol = TABLE_RTOL * np.maximum(1.0, np.abs(truth))
     err = diff / tol                                    # in tolerances, per entry

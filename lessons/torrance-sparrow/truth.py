@@ -26,7 +26,7 @@ from .calls import grid
 def _kept(fn):
     """A table truth made once a process per argument, read-only: a check asks for each table
     while the student's child runs (checks.early_checks) and again to judge it, and a grader
-    asks for the same few for every student (1001² entries: 8 MB, a few ms each)."""
+    asks for the same few for every student (1024² entries: 8 MB, a few ms each)."""
     made = functools.lru_cache(maxsize=8)(fn)
 
     @functools.wraps(fn)
