@@ -178,8 +178,8 @@ def test_the_table_truth_is_made_while_the_child_runs_once_and_read_only():
     from playground.optics import brdf
     truth, calls, checks = (LESSON.module(m) for m in ("truth", "calls", "checks"))
     requests = calls.table_requests([LESSON.scene(n) for n in LESSON.scenes])
-    probe = {"t1": {(checks.PROBE_M, checks.PROBE_ETA, checks.PROBE_A_SIZES[0]),
-                    (checks.PROBE_M, checks.PROBE_ETA, checks.PROBE_B_SIZES[0])},
+    # the probe's one-row T1 (run B) is made from its two rows alone (t1_row_truth)
+    probe = {"t1": {(checks.PROBE_M, checks.PROBE_ETA, checks.PROBE_A_SIZES[0])},
              "t2": {(checks.PROBE_M, checks.PROBE_A_SIZES[1]),
                     (checks.PROBE_M, checks.PROBE_B_SIZES[1])}}
     for fn in (truth.t1_truth, truth.t2_truth):
@@ -196,6 +196,15 @@ def test_the_table_truth_is_made_while_the_child_runs_once_and_read_only():
     c = np.linspace(0.0, 1.0, size)
     np.testing.assert_array_equal(truth.t1_truth(m, eta, size),
                                   brdf.t1(c[:, None], c[None, :], m, eta))
+
+
+def test_a_one_row_t1_is_the_collapsed_table():
+    """t1_row_truth (the shader probe's one-row T1, from two rows) is what collapsing the whole
+    table gives, bit for bit, at cos θ on a texel, between two and at the ends."""
+    truth, passes = LESSON.module("truth"), LESSON.module("passes")
+    for ct in (0.0, 0.37, 0.5, 0.8123, 1.0):
+        np.testing.assert_array_equal(truth.t1_row_truth(0.3, 1.45, 65, ct),
+                                      passes.collapse_t1(truth.t1_truth(0.3, 1.45, 65), ct))
 
 
 def test_a_check_reads_and_validates_each_scene_once(monkeypatch):

@@ -18,9 +18,9 @@ from playground.engine import render as rnd
 from playground.engine.camera import normalize
 
 from .calls import PROBE_LIGHTS, grid, probe_inputs, table_requests, uses_vertex_coords
-from .passes import collapse_t1, probe_shade, read_table
-from .truth import (COORD_MISTAKES, SHADER_MISTAKES, coords_truth,
-                    shade_truth, t1_mistakes, t1_truth, t2_mistakes, t2_truth)
+from .passes import probe_shade, read_table
+from .truth import (COORD_MISTAKES, SHADER_MISTAKES, coords_truth, shade_truth, t1_mistakes,
+                    t1_row_truth, t1_truth, t2_mistakes, t2_truth)
 
 # The shader probe, two runs. A: four lights, a view direction per row, square tables of
 # different sizes (neither 128, 256 nor 1024). B: one light and one viewer at infinity, as the
@@ -124,7 +124,7 @@ def probe_runs():
     ct = float(np.dot(normalize(PROBE_B_LIGHT + PROBE_B_VIEW), PROBE_B_LIGHT))
     na, nb = PROBE_B_SIZES
     runs.append(("one light, T1 1 × %d (one row), T2 %d × %d" % (na, nb, nb), n * scale, lb, vb,
-                 collapse_t1(t1_truth(PROBE_M, PROBE_ETA, na), ct), t2_truth(PROBE_M, nb)))
+                 t1_row_truth(PROBE_M, PROBE_ETA, na, ct), t2_truth(PROBE_M, nb)))
     return runs
 
 

@@ -46,6 +46,19 @@ def t1_truth(m, eta, size):
 
 
 @recorded
+def t1_row_truth(m, eta, size, cos_theta):
+    """T1 of ``size`` entries an axis at one cos θ, as a bilinear lookup reads it: the (1, size)
+    row the renderer uploads where cos θ is constant (passes.collapse_t1), from the two rows it
+    needs — not from the size² table (4M entries for the shader probe's 2048)."""
+    c = grid(size)
+    x = float(np.clip(cos_theta, 0, 1)) * (size - 1)
+    i0 = int(np.floor(x))
+    i1 = min(i0 + 1, size - 1)
+    rows = brdf.t1(c[[i0, i1]][:, None], c[None, :], m, eta)
+    return (rows[0] * (1 - (x - i0)) + rows[1] * (x - i0))[None, :]
+
+
+@recorded
 @_kept
 def t2_truth(m, size):
     c = grid(size)
