@@ -5,9 +5,12 @@ import argparse
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 from .checking import ONE_BLAS_THREAD, lessons
+
+_IMPORTED = time.perf_counter()     # `check --timings`: what came before the check, from here
 
 OUT = Path("out")
 
@@ -75,11 +78,18 @@ def cmd_check(a) -> int:
     from .engine.gpu import quick_compiles
     quick_compiles()
     from .checking.checker import check
+    before = time.perf_counter() - _IMPORTED
     v = check(lesson, Path(a.submission), out_dir, with_flip=not a.no_flip, started=started)
+    v.timings = {"before the check (the child started; numpy, OpenImageIO, the checker imported)":
+                 round(before, 4), **v.timings}
     if a.json:
         print(json.dumps(v.to_dict(), indent=2, default=str))
     else:
         print_verdict(v, out_dir)
+    if a.timings and not a.json:
+        print("timings, from the import of playground.cli (Python's own start is not in them):")
+        for what, seconds in v.timings.items():
+            print(f"  {seconds:7.3f} s  {what}")
     if a.term and out_dir:
         from .engine.images import read, show_in_terminal
         for c in v.checks:
@@ -513,6 +523,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--term", action="store_true", help="show the pictures in the terminal")
     s.add_argument("--no-images", action="store_true", help="write no pictures")
     s.add_argument("--no-flip", action="store_true", help="skip the FLIP perceptual metric")
+    s.add_argument("--timings", action="store_true", help="say where the check's time went, "
+                   "phase by phase (also in --json)")
     s.add_argument("--view", metavar="NAME",
                    help="also write a debug view of every scene (<scene>.view-NAME.png): its "
                         "inputs (" + ", ".join(_VIEW_NAMES) + ") or the lesson's own, made "

@@ -53,6 +53,24 @@ def test_check_json_schema_and_pictures(tmp_path):
     assert images.read(img["images"]["compare"]).shape[1] > 4 * sc.width   # … | FLIP
 
 
+def test_timings_say_where_the_check_went_and_add_up(tmp_path):
+    """`--timings` prints each phase of the check, in order, and `--json` holds the same: every
+    phase of check() present, none negative, and together (less what came before the check)
+    the check's own seconds, within the rounding and the verdict's assembly."""
+    r = pg("check", "phong-table", SOLUTION, "--timings", "-o", tmp_path)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.split("timings, from the import of playground.cli")[1].splitlines()[1:]
+    assert [ln.split(" s  ", 1)[1] for ln in lines][-3:] == [
+        "numeric checks", f"{len(lessons.get('phong-table').scenes)} scenes drawn and compared",
+        "the pictures' tail"]
+    v = json.loads(pg("check", "phong-table", SOLUTION, "--json", "-o", tmp_path).stdout)
+    t = v["timings"]
+    assert list(t)[0].startswith("before the check") and "waited for the student's Python" in t
+    assert all(s >= 0 for s in t.values())
+    inside = sum(t.values()) - next(iter(t.values()))
+    assert abs(inside - v["seconds"]) < 0.01, (inside, v["seconds"])
+
+
 def test_every_image_check_names_its_pictures_and_an_unwritable_folder_is_one_paragraph(
         tmp_path):
     """The pictures are written by a thread while the next scene renders: every image check

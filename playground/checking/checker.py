@@ -30,6 +30,8 @@ class Verdict:
     seconds: float = 0.0
     renderer: dict = field(default_factory=dict)
     log: str = ""                    # what the student's Python printed (last 4000 characters)
+    # where the check's time went: phase -> seconds, in order (`playground check --timings`)
+    timings: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -62,7 +64,7 @@ class Verdict:
         return {"lesson": self.lesson, "submission": self.submission, "passed": self.passed,
                 "score": self.score, "max_score": self.max_score, "seconds": self.seconds,
                 "messages": self.messages, "renderer": self.renderer, "student_output": self.log,
-                "checks": [c.to_dict() for c in self.checks]}
+                "timings": self.timings, "checks": [c.to_dict() for c in self.checks]}
 
 
 def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = True,
@@ -75,6 +77,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
     most of a class passes most images; verdicts are the same either way.
     """
     t0 = time.perf_counter()
+    lap = _Laps()
     if isinstance(lesson, str):
         lesson = lessons.get(lesson)
     submission = Path(submission)
@@ -88,13 +91,18 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
     try:
         # Everything that does not depend on the student's Python overlaps with the child's
         # work, the lesson's early checks (a shader probe) included.
+        lap("the submission's files and the scenes read")
         refs = references.load(lesson)
+        lap("references read")
         from ..engine import render as render_mod
         gpu.context()
+        lap("GL context (moderngl imported, the context made)")
         early_checks = lesson.hook("early_checks")
         early = _unless_unrecorded(early_checks, ctx) if early_checks else []
+        lap("early checks (while the child runs)")
     finally:
         run = handle.wait() if handle else sandbox.StudentRun()   # never leave it running
+    lap("waited for the student's Python")
     missing_py = [f for f in lesson.student_files if f.endswith(".py") and f in missing]
     if missing_py and not run.fatal:
         # one reason, not one "was not computed" per call
@@ -102,6 +110,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
                      f"{'is' if len(missing_py) == 1 else 'are'} missing (see the files check).")
     ctx.run = run
     checks += _unless_unrecorded(lesson.hook("numeric_checks"), ctx) + early
+    lap("numeric checks")
     pending: list = []
     writer = _Writer()
     try:
@@ -110,12 +119,27 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
             aux = (lambda sc=sc: render_mod.aux_buffer(sc))
             checks.append(_image_check(lesson, sc, ctx, refs.get(sc.name), aux, out_dir,
                                        with_flip, pictures, writer, pending))
+        lap(f"{len(scenes)} scenes drawn and compared")
     finally:
         writer.close()                            # every picture asked for is written
+    lap("the pictures' tail")
     for check_, written in pending:
         check_.images = written.result()          # a write that failed raises here, as before
     return Verdict(lesson.id, str(submission), checks, seconds=time.perf_counter() - t0,
-                   renderer=gpu.info(), log=run.log)
+                   renderer=gpu.info(), log=run.log, timings=lap.phases)
+
+
+class _Laps:
+    """Seconds between calls, each named for what was done since the one before."""
+
+    def __init__(self):
+        self.phases: dict = {}
+        self._last = time.perf_counter()
+
+    def __call__(self, what: str) -> None:
+        now = time.perf_counter()
+        self.phases[what] = round(now - self._last, 4)
+        self._last = now
 
 
 class _Writer:
