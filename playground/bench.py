@@ -1,6 +1,7 @@
 """Benchmarks. Figures in the README come from these commands; nothing here is a timed test."""
 from __future__ import annotations
 
+import json
 import os
 import resource
 import statistics
@@ -435,7 +436,7 @@ with sandbox.spare_uid() as uid:
 
 def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
                   against: Path | None = None, env: dict | None = None,
-                  floor_env: dict | None = None) -> int:
+                  floor_env: dict | None = None, phases: bool = False) -> int:
     """Median wall time of a cold ``playground check LESSON SOLUTION`` process (images
     written), for each lesson (default: all). ``fresh``: every run checks a copy of the solution
     whose GLSL ends in a comment of its own, so Mesa's shader cache has never seen it (a
@@ -443,7 +444,9 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
     commit, say) checked the same way, run for run alternating with this one, with the ratio.
     ``env``: the environment every timed process starts with (the user's shell's: each side's
     program sets its own defaults, so a comparison with an older commit shows what they change);
-    ``floor_env``: what the floor's process adds where ``env`` lacks it (what a check sets)."""
+    ``floor_env``: what the floor's process adds where ``env`` lacks it (what a check sets).
+    ``phases``: every check prints its verdict as JSON, and each lesson's row is followed by the
+    medians of this side's phases (``check --timings``)."""
     import uuid
     env = dict(os.environ if env is None else env)
     floor = {**{k: v for k, v in (floor_env or {}).items() if k not in env}, **env}
@@ -460,13 +463,14 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
                 sub = edited_copy(sub, Path(out) / tag, tag)
             # `python -m` puts the working folder first on sys.path: each side runs its own code
             return [sys.executable, "-m", "playground", "check", lesson_id, str(sub), "-o",
-                    str(Path(out) / "pictures")]
+                    str(Path(out) / "pictures")] + (["--json"] if phases else [])
         for lesson_id in ["floor", *ids]:
             times: dict = {name: [] for name, _ in sides}
             # CPU seconds of the check process (and what it reaps: bubblewrap, not the student's
             # Python inside it, whose namespace hands nothing back — 3 ms measured): the
             # machine's state moves them less than wall time
             cpu: dict = {name: [] for name, _ in sides}
+            timings: list = []                         # this side's phases, run by run
             for name, root in sides:     # warms the OS file cache and each side's truth cache
                 subprocess.run(command(root, lesson_id), capture_output=True, cwd=root,
                                env=floor if lesson_id == "floor" else env)
@@ -481,6 +485,8 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
                     after = resource.getrusage(resource.RUSAGE_CHILDREN)
                     cpu[name].append(after.ru_utime - before.ru_utime
                                      + after.ru_stime - before.ru_stime)
+                    if phases and name == "this" and lesson_id != "floor" and r.returncode == 0:
+                        timings.append(json.loads(r.stdout)["timings"])
                     if r.returncode != 0:
                         print(r.stdout + r.stderr)
                         what_ = "the floor process failed" if lesson_id == "floor" else \
@@ -505,6 +511,10 @@ def check_latency(runs: int = 7, lesson_ids=None, fresh: bool = False,
                 row += f" against {other:.3f} s: {spent / other:.2f}×" if other else ""
             rows.append(row)
             print(row, flush=True)
+            if timings:
+                print("    phases, medians: " + " · ".join(
+                    f"{k} {statistics.median(t[k] for t in timings):.3f}" for k in timings[0]),
+                    flush=True)
     from .engine import gpu
     what = "a freshly edited copy of the solution" if fresh else "<solution>"
     print(f"cold `playground check LESSON {what}` on {gpu.info()['renderer']}, medians of {runs} "

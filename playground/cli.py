@@ -467,7 +467,7 @@ def cmd_bench(a) -> int:
             raise UsageError(f"--against {a.against}: not a checkout of the playground (no "
                              "playground/cli.py in it); make one with `git worktree add DIR REV`.")
         return check_latency(a.runs, [l.id for l in chosen], fresh=a.fresh, against=a.against,
-                             env=shell_env(), floor_env=ONE_BLAS_THREAD)
+                             env=shell_env(), floor_env=ONE_BLAS_THREAD, phases=a.phases)
     if a.frames:
         from .bench import frames
         return frames(a.size, a.repeats)
@@ -643,6 +643,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--fresh", action="store_true",
                    help="--check-latency: a copy of the solution with GLSL the shader cache has "
                         "never seen, every run (a check after an edit)")
+    s.add_argument("--phases", action="store_true",
+                   help="--check-latency: also the medians of each phase of this checkout's "
+                        "checks (`check --timings`)")
     s.add_argument("--frames", action="store_true",
                    help="every lesson scene's frame against the floor (rasterising and readback "
                         "alone) and pyrender, side by side")

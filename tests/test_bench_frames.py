@@ -125,6 +125,19 @@ def test_check_latency_against_another_checkout(capsys):
     assert "not a checkout of the playground" in capsys.readouterr().err
 
 
+def test_check_latency_phases_are_the_checks_own_timings(capsys):
+    """--phases: each lesson's row is followed by the medians of the phases its checks printed
+    (their --json verdicts' timings), every phase of a check named, in order."""
+    assert bench.check_latency(1, ["phong-table"], phases=True) == 0
+    out = capsys.readouterr().out.splitlines()
+    i = next(i for i, line in enumerate(out) if line.startswith("phong-table"))
+    assert out[i + 1].startswith("    phases, medians: before the check")
+    names = [part.rsplit(" ", 1)[0] for part in out[i + 1].split(": ", 1)[1].split(" · ")]
+    assert names[-3:] == ["numeric checks", f"{len(lessons.get('phong-table').scenes)} scenes "
+                          "drawn and compared", "the pictures' tail"]
+    assert all(float(part.rsplit(" ", 1)[1]) >= 0 for part in out[i + 1].split(" · "))
+
+
 def test_check_latency_times_each_process_in_the_users_environment(monkeypatch, capsys):
     """The timed checks start with the environment given (the user's shell's, so each side's
     program sets its own defaults); the floor's process adds the defaults a check sets, where
