@@ -223,7 +223,8 @@ class Render(schema.Render, kw_only=True):
 class Tables(schema.TableSpec, kw_only=True):
     error: Union[Annotated[float, schema.Meta(
         gt=0, lt=1, description="sizes the tables for the roughness instead of size: the "
-        "largest error of D looked up in T1, relative to its peak")], None] = None
+        "largest error of D looked up in T1, relative to its peak (the size its closed form "
+        "gives, rounded up to a power of two)")], None] = None
     scale: Annotated[bool, schema.Meta(description="8-bit tables scaled to their maximum")] = False
     collapse: Annotated[bool, schema.Meta(description="T1 as one row where cos θ is constant")] = True
 
