@@ -172,15 +172,12 @@ def test_the_colormap_is_openimageios_magma_to_an_eighth_of_an_8_bit_step():
     np.testing.assert_array_equal(got[0, 5], got[0, 1])        # above 1: 1
 
 
-@pytest.mark.parametrize("tile", [0, 4])
-def test_an_uncompressed_float_exr_reads_back_exactly(tmp_path, tile):
-    """Scanlines, or tiles (here 4 × 4 over a 7 × 9 image: the edge tiles partly outside)."""
+def test_an_uncompressed_float_exr_reads_back_exactly(tmp_path):
     import OpenImageIO as oiio
     img = np.random.default_rng(5).random((9, 7, 4)).astype(np.float32)
     img[2, 3, 1] = np.nan
-    p = images.write(tmp_path / "a.exr", img, half=False, compression="none", tile=tile)
+    p = images.write(tmp_path / "a.exr", img, half=False, compression="none")
     inp = oiio.ImageInput.open(str(p))
     assert inp.spec().get_string_attribute("compression") == "none"
-    assert (inp.spec().tile_width, inp.spec().tile_height) == (tile, tile)
     inp.close()
     np.testing.assert_array_equal(images.read(p), img)       # NaN where it was, bits equal

@@ -76,8 +76,6 @@ def write_compare(out_dir: Path, name: str, img, ref, result, tol) -> dict:
         panels.append(("FLIP", codes(colormap(result.flip))))
     pic = images.write(out_dir / f"{name}.png", side_by_side(panels), encoded=True)
     # float, NaN visible; uncompressed: zip was 1.2 ms of the 6 each scene's pictures take,
-    # for 0.1 MB of an ignored folder; in tiles, since an uncompressed scanline file is one
-    # chunk a line (128 for a check's image: 4 tiles), each written and indexed on its own
-    exr = images.write(out_dir / f"{name}_yours.exr", img, half=False, compression="none",
-                       tile=64)
+    # for 0.1 MB of an ignored folder
+    exr = images.write(out_dir / f"{name}_yours.exr", img, half=False, compression="none")
     return {"compare": str(pic), "yours": str(exr)}

@@ -101,10 +101,9 @@ def codes(display) -> np.ndarray:
 
 
 def write(path, image, half: bool = True, encoded: bool = False,
-          keep_identical: bool = False, compression: str = "zip", tile: int = 0) -> Path:
+          keep_identical: bool = False, compression: str = "zip") -> Path:
     """Write by extension: .exr (half float unless half=False; ``compression`` zip, or none,
-    rle … as OpenEXR names them; ``tile``: in square tiles of that many pixels a side, else
-    in scanlines), .hdr (float), .png (8-bit sRGB).
+    rle … as OpenEXR names them), .hdr (float), .png (8-bit sRGB).
 
     ``encoded=True`` writes a PNG's values as display code values in [0, 1] without sRGB encoding
     (for pictures that are already display-referred, such as colour-mapped error maps), or as
@@ -145,8 +144,6 @@ def write(path, image, half: bool = True, encoded: bool = False,
     spec = oiio.ImageSpec(data.shape[1], data.shape[0], data.shape[2], fmt)
     if ext == ".exr":
         spec.attribute("compression", compression)
-        if tile:
-            spec.tile_width = spec.tile_height = tile
     if ext == ".png":
         # no "oiio:ColorSpace" = "sRGB": naming it makes OpenImageIO 3 load its colour
         # configuration, 45 ms a process (a tenth of a check), and adds nothing: it writes an
