@@ -29,6 +29,15 @@ def grid(size):
     return np.linspace(0.0, 1.0, size)
 
 
+def rows_at(cos_theta, size):
+    """The two rows of a ``size``-entry axis a linear lookup at ``cos_theta`` blends, and the
+    weight of the second: (i0, i1, w). T1's one row where cos θ is constant (passes.collapse_t1,
+    truth.t1_row_truth)."""
+    x = float(np.clip(cos_theta, 0, 1)) * (size - 1)
+    i0 = int(np.floor(x))
+    return i0, min(i0 + 1, size - 1), x - i0
+
+
 def probe_inputs(lights=PROBE_LIGHTS):
     """Deterministic test inputs for the given lights (rows split evenly among them): normals,
     their lengths 0.6–1.4 (texcoords and the shader get unnormalised normals), and a view

@@ -15,7 +15,7 @@ from playground.checking.submission import StudentError
 from playground.engine.passes import (ADD, DOUBLE, MULTIPLY, Pass, Pipeline, Sampler, Source,
                                       Target, Texture, kept, run)
 
-from .calls import table_keys
+from .calls import rows_at, table_keys
 
 HERE = Path(__file__).resolve().parent
 
@@ -80,10 +80,8 @@ def constant_cos_theta(s) -> float | None:
 
 def collapse_t1(t1, cos_theta):
     """T1 at a fixed cos θ: the (1, N) row a bilinear lookup would give, as one column."""
-    x = np.clip(cos_theta, 0, 1) * (t1.shape[0] - 1)
-    i0 = int(np.floor(x))
-    i1 = min(i0 + 1, t1.shape[0] - 1)
-    return (t1[i0] * (1 - (x - i0)) + t1[i1] * (x - i0))[None, :]
+    i0, i1, w = rows_at(cos_theta, t1.shape[0])
+    return (t1[i0] * (1 - w) + t1[i1] * w)[None, :]
 
 
 def _scale(t, enabled):

@@ -17,7 +17,7 @@ from playground.checking.diagnosis import combine_material
 from playground.engine.camera import normalize
 from playground.optics import brdf
 
-from .calls import grid
+from .calls import grid, rows_at
 
 
 # ---- float64 truth -----------------------------------------------------------------------------
@@ -51,11 +51,9 @@ def t1_row_truth(m, eta, size, cos_theta):
     row the renderer uploads where cos θ is constant (passes.collapse_t1), from the two rows it
     needs — not from the size² table (4M entries for the shader probe's 2048)."""
     c = grid(size)
-    x = float(np.clip(cos_theta, 0, 1)) * (size - 1)
-    i0 = int(np.floor(x))
-    i1 = min(i0 + 1, size - 1)
+    i0, i1, w = rows_at(cos_theta, size)
     rows = brdf.t1(c[[i0, i1]][:, None], c[None, :], m, eta)
-    return (rows[0] * (1 - (x - i0)) + rows[1] * (x - i0))[None, :]
+    return (rows[0] * (1 - w) + rows[1] * w)[None, :]
 
 
 @recorded
