@@ -118,6 +118,12 @@ def _prefilter_pass(pipe, textures, exponent, kind, res, samples, source_res) ->
     return np.ascontiguousarray(out if kind == "paraboloid" else out[:, ::-1])
 
 
+def _fresnel_texture(eta) -> Texture:
+    """The Fresnel table for ``eta`` as a texture, made once and kept (scenes and probes)."""
+    eta = float(eta)
+    return kept(("glossy-fresnel", eta), lambda: Texture(fresnel_table(eta, FRESNEL_SIZE)[None]))
+
+
 def _map_bindings(name, arr, kind) -> tuple:
     """(the map's textures ..., their bindings)."""
     if kind == "cube":
@@ -166,9 +172,7 @@ def build(scene, ctx):
     maps = {name: prefiltered(ctx, n, p["kind"], DIFFUSE_RES if name == "diffuse" else p["res"],
                               p["samples"]) for name, n in lobes(scene).items()}
     # the table and the maps' textures are kept while their arrays are (a re-render draws)
-    fresnel = kept(("glossy-fresnel", float(m["eta"])),
-                   lambda: Texture(fresnel_table(float(m["eta"]), FRESNEL_SIZE)[None]))
-    textures = {"u_fresnel": (fresnel, Sampler("linear"))}
+    textures = {"u_fresnel": (_fresnel_texture(m["eta"]), Sampler("linear"))}
     for name, arr in maps.items():
         *_, bind = kept(("glossy-map", name, p["kind"]),
                         lambda name=name, arr=arr: _map_bindings(name, arr, p["kind"]), pins=(arr,))
@@ -230,9 +234,7 @@ def probe(ctx, which: int, a, b, uniforms=None) -> np.ndarray:
         # bound for every probe, not only shade()'s: llvmpipe compiles a program once per set of
         # textures its samplers see, and an unbound u_fresnel sees unit 0's (about 80 ms more
         # LLVM for every edit of the student's file)
-        fres = Texture(fresnel_table(float(u.get("u_eta", 1.5)), FRESNEL_SIZE)[None])
-        own.append(fres)
-        texs["u_fresnel"] = fres
+        texs["u_fresnel"] = _fresnel_texture(u.get("u_eta", 1.5))
         u["u_fresnel_size"] = float(FRESNEL_SIZE)
         run(Pass(pipe, target, rnd.fullscreen_quad(), depth_test=False,
                  textures={k: (t, Sampler("linear" if k == "u_fresnel" else "nearest"))
