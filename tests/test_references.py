@@ -56,8 +56,9 @@ def test_another_rasteriser_still_passes(lesson):
 
 
 def test_remaking_references_keeps_identical_files(tmp_path):
-    """`playground refs` after a change that renders the same half floats writes no new bytes
-    (the repository stays lean); the metadata records the solution it was made from."""
+    """`playground refs` after a change that renders the same half floats writes no new bytes,
+    not even a new date in meta.json (the repository stays lean, `git status` clean); the
+    metadata records the solution it was made from, and a changed solution updates it."""
     import shutil
     src = lessons.get("phong-table")
     copy_dir = tmp_path / "phong-table"
@@ -68,3 +69,12 @@ def test_remaking_references_keeps_identical_files(tmp_path):
     assert set(done.values()) == {"kept (identical)"}, done
     assert {p.name: p.read_bytes() for p in lesson.reference_dir.glob("*.exr")} == before
     assert references.meta(lesson)["solution_sha256"] == lesson.solution_hash()
+    meta = lesson.reference_dir / "meta.json"
+    made = meta.read_bytes()
+    references.make(lesson)
+    assert meta.read_bytes() == made
+    with open(lesson.solution_dir / "phong.py", "a") as f:
+        f.write("\n# a comment: the same pictures, another solution\n")
+    references.make(lesson)
+    assert references.meta(lesson)["solution_sha256"] == lesson.solution_hash()
+    assert meta.read_bytes() != made

@@ -61,15 +61,17 @@ def make(lesson, only_missing: bool = False, only_failed: bool = False) -> list[
             continue
         images.write(path(lesson, name), img, half=True)
         done.append((name, "written"))
-    m = meta(lesson)
-    m.update({"lesson": lesson.id, "solution_sha256": lesson.solution_hash(),
-              "renderer": gpu.info(), "made": datetime.datetime.now(datetime.timezone.utc)
-              .isoformat(timespec="seconds"), "format": "OpenEXR half float, linear, top row first"})
+    before = meta(lesson)
+    m = {**before, "lesson": lesson.id, "solution_sha256": lesson.solution_hash(),
+         "renderer": gpu.info(), "format": "OpenEXR half float, linear, top row first"}
     m["scenes"] = {k: v for k, v in m.get("scenes", {}).items() if k in lesson.scenes}
     for name, what in done:
         if what == "written":
             m["scenes"][name] = {"file": path(lesson, name).name,
                                  "size": list(rendered[name].shape[1::-1])}
+    if m == before and all(what.startswith("kept") for _, what in done):
+        return done                     # nothing new: the files and their date stay as they were
+    m["made"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     lesson.reference_dir.mkdir(parents=True, exist_ok=True)
     (lesson.reference_dir / "meta.json").write_text(json.dumps(m, indent=2) + "\n")
     return done
