@@ -210,20 +210,25 @@ def interleaved(ctx, runs: dict, repeats: int, rounds: int) -> dict:
 
 
 def _ours_and_floor(ctx, lesson, lctx, sc, repeats: int, rounds: int = 1):
-    """(ours, floor): per round the median ms of ``repeats`` frames of the scene's passes and
-    of the floor (same mesh, camera, target format, readback and pass count, constant colour),
-    interleaved frame by frame after a warm-up; everything released after."""
+    """(ours, floor, passes, unculled): per round the median ms of ``repeats`` frames of the
+    scene's passes, of the floor (same mesh, camera, target format, readback, pass count and
+    culling, constant colour) and, where the scene culls back faces, of its passes with nothing
+    culled (else None), interleaved frame by frame after a warm-up; everything released after."""
+    import dataclasses
     from .engine import render as rnd
     from .engine.passes import Pass, Target
     passes, target, resources = lesson.module("passes").build(sc, lctx)
     s = rnd.setup(sc)
     floor_target = Target(sc.width, sc.height, target.precision)
+    # the floor culls as the scene does: the same raster work, less the shading
     floor = [Pass(_floor_pipeline(), floor_target, rnd.gpu_geometry(s.mesh),
-                  uniforms=s.uniforms()) for _ in passes]
+                  uniforms=s.uniforms(), cull=s.cull) for _ in passes]
+    runs = {"ours": (passes, target), "floor": (floor, floor_target)}
+    if s.cull:
+        runs["unculled"] = ([dataclasses.replace(p, cull=False) for p in passes], target)
     try:
-        t = interleaved(ctx, {"ours": (passes, target), "floor": (floor, floor_target)},
-                        repeats, rounds)
-        return t["ours"], t["floor"], len(passes)
+        t = interleaved(ctx, runs, repeats, rounds)
+        return t["ours"], t["floor"], len(passes), t.get("unculled")
     finally:
         rnd.release_built(passes, [*resources, floor_target])
 
@@ -236,7 +241,9 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
     glFinish and readback each frame; the **floor**: the same mesh, camera, target format and
     readback, as many passes, with a constant-colour fragment shader — what rasterising and
     reading back alone cost here. Interleaved frame by frame, ``rounds`` rounds of ``repeats``
-    frames (the medians of the rounds, their spread in the JSON). ``render()``: the lesson's
+    frames (the medians of the rounds, their spread in the JSON). Where a scene culls back
+    faces (``SceneSetup.cull``), its passes with nothing culled are timed beside them.
+    ``render()``: the lesson's
     ``render`` as the checker calls it (build, draw, read, release). pyrender draws the same
     mesh in a worker process of its own (in one process with ours it has crashed llvmpipe)."""
     import platform
@@ -245,7 +252,7 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
     ctx = gpu.context()
     rows = []
     for lesson, lctx, sc in solution_scenes(size, lesson_ids, "bench --frames"):
-        ours, base, n_passes = _ours_and_floor(ctx, lesson, lctx, sc, repeats, rounds)
+        ours, base, n_passes, unculled = _ours_and_floor(ctx, lesson, lctx, sc, repeats, rounds)
         times = []
         for _ in range(max(3, repeats // 4)):
             t = time.perf_counter()
@@ -255,7 +262,9 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
         row = {"lesson": lesson.id, "scene": sc.name, "passes": n_passes,
                "ms": statistics.median(ours), "ms_rounds": ours,
                "floor_ms": statistics.median(base), "floor_rounds": base,
-               "render_ms": statistics.median(times), "pyrender_ms": py_ms}
+               "render_ms": statistics.median(times), "pyrender_ms": py_ms,
+               "unculled_ms": statistics.median(unculled) if unculled else None,
+               "unculled_rounds": unculled}
         row["vs_floor"] = row["ms"] / row["floor_ms"]
         row["render_vs_floor"] = row["render_ms"] / row["floor_ms"]
         row["fps_vs_pyrender"] = py_ms / row["ms"] if py_ms else None
@@ -268,16 +277,32 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
             "python": platform.python_version(), "numpy": np.__version__}
     lines = [f"{size}² frames, medians of {rounds} rounds of {repeats} interleaved frames "
              f"({info['renderer'].get('renderer')}, {info['cpus']} CPUs)", "",
-             "| lesson | scene | passes | ms/frame | floor ms | vs floor | render() ms | "
-             "render() vs floor | pyrender ms | fps vs pyrender |", "|---" * 10 + "|"]
+             "| lesson | scene | passes | ms/frame | floor ms | vs floor | unculled ms | "
+             "render() ms | render() vs floor | pyrender ms | fps vs pyrender |",
+             "|---" * 11 + "|"]
     for r in rows:
         py_cells = (f"{r['pyrender_ms']:.2f} | {r['fps_vs_pyrender']:.2f}×" if r["pyrender_ms"]
                     else "not installed | –")
+        unculled = f"{r['unculled_ms']:.2f}" if r["unculled_ms"] else "–"
         lines.append(f"| {r['lesson']} | {r['scene']} | {r['passes']} | {r['ms']:.2f} | "
-                     f"{r['floor_ms']:.2f} | {r['vs_floor']:.2f} | {r['render_ms']:.2f} | "
-                     f"{r['render_vs_floor']:.2f} | {py_cells} |")
+                     f"{r['floor_ms']:.2f} | {r['vs_floor']:.2f} | {unculled} | "
+                     f"{r['render_ms']:.2f} | {r['render_vs_floor']:.2f} | {py_cells} |")
+    lines += ["", _frames_summary(rows)]
     write_report(out, "frames", info, rows, lines)
     return 0 if all(np.isfinite(r["ms"]) for r in rows) else 1
+
+
+def _frames_summary(rows) -> str:
+    """One line: how many scenes meet issue #17's two frame targets, and what culling saved."""
+    py = [r for r in rows if r["fps_vs_pyrender"]]
+    culled = sorted(r["ms"] / r["unculled_ms"] for r in rows if r["unculled_ms"])
+    line = (f"{sum(r['vs_floor'] <= 1.5 for r in rows)} of {len(rows)} scenes within 1.5× their "
+            f"floor; {sum(r['fps_vs_pyrender'] >= 5 for r in py)} of {len(py)} at 5× pyrender's "
+            "frame rate or more")
+    if culled:
+        line += (f"; {len(culled)} scenes cull back faces, at {culled[0]:.2f}–{culled[-1]:.2f}× "
+                 "the time of their frames unculled")
+    return line + "."
 
 
 def write_report(out, name: str, info: dict, rows: list, lines: list[str]) -> None:
@@ -315,7 +340,7 @@ def scaling(lesson_id: str = "phong-table", scene: str = "torus_phong_n5", repea
     lctx = _solution_context(lesson, [base])
 
     def measure(sc):
-        ours, floor, _ = _ours_and_floor(ctx, lesson, lctx, sc, repeats)
+        ours, floor, *_ = _ours_and_floor(ctx, lesson, lctx, sc, repeats)
         return ours[0], floor[0]
 
     one = measure(_resized(base, 1))

@@ -62,10 +62,10 @@ def _variants(passes, sc):
     target = passes[0].target
     own = Target(sc.width, sc.height, target.precision)
     varyings = Pipeline(_floor_pipeline().vertex, (Source("varyings.frag", VARYINGS_FRAG),))
-    made = {"floor": [Pass(_floor_pipeline(), own, rnd.gpu_geometry(s.mesh), uniforms=s.uniforms())
-                      for _ in passes],
-            "varyings": [Pass(varyings, own, rnd.gpu_geometry(s.mesh), uniforms=s.uniforms())
-                         for _ in passes],
+    made = {"floor": [Pass(_floor_pipeline(), own, rnd.gpu_geometry(s.mesh), uniforms=s.uniforms(),
+                           cull=s.cull) for _ in passes],
+            "varyings": [Pass(varyings, own, rnd.gpu_geometry(s.mesh), uniforms=s.uniforms(),
+                              cull=s.cull) for _ in passes],
             "no_sampling": [_no_sampling(p) for p in passes], "full": passes,
             "uniforms": [_general(p) for p in passes]}
     return made, own

@@ -7,6 +7,7 @@ import pytest
 
 from playground import bench
 from playground.checking import lessons
+from playground.engine import render
 
 
 def test_frames_measures_every_scene_beside_the_floor(tmp_path):
@@ -20,9 +21,15 @@ def test_frames_measures_every_scene_beside_the_floor(tmp_path):
             assert np.isfinite(r[key]) and r[key] > 0, (r["scene"], key)
         assert r["passes"] >= 1 and len(r["ms_rounds"]) == 1
         assert r["pyrender_ms"] is None or r["fps_vs_pyrender"] > 0
+        # culled where the scene allows it, with the unculled frame timed beside
+        culls = render.setup(bench._resized(lesson.scene(r["scene"]), 32)).cull
+        assert (r["unculled_ms"] is not None) == culls, r["scene"]
+        assert not culls or (np.isfinite(r["unculled_ms"]) and len(r["unculled_rounds"]) == 1)
+    assert any(r["unculled_ms"] for r in rows)
     assert data["info"]["size"] == 32 and "renderer" in data["info"]
     table = (tmp_path / "frames.md").read_text()
     assert all(f"| {s} |" in table for s in lesson.scenes)
+    assert "scenes within 1.5× their floor" in table and "cull back faces, at " in table
 
 
 def test_scaling_fits_time_against_pixels_and_triangles(tmp_path):

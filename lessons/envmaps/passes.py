@@ -162,7 +162,7 @@ def build(scene, ctx):
         pipe = _pixel_pipeline(ctx, kind).specialised(s.constants())
         passes = [Pass(pipe, target, geo,
                        uniforms={**base, "u_world_to_map": world_to_map},
-                       textures={k: (t, sampler) for k, t in tex.items()})]
+                       textures={k: (t, sampler) for k, t in tex.items()}, cull=s.cull)]
     elif path == "vertex":
         map_from_eye = world_to_map @ s.camera.view[:3, :3].T
         # past the square the disk's alpha must be 0, not the edge texel's repeated outwards
@@ -172,7 +172,8 @@ def build(scene, ctx):
                            clear=None if h else (0, 0, 0, 0), uniforms={**base, "u_texgen_mode": 0,
                                                 "u_texture_matrix": paraboloid_matrix(h, map_from_eye),
                                                 "u_vertex_alpha_plane": alpha_plane(h, map_from_eye)},
-                           textures={"u_unit0": (tex[["u_front", "u_back"][h]], border)})
+                           textures={"u_unit0": (tex[["u_front", "u_back"][h]], border)},
+                           cull=s.cull)
                       for h in (0, 1)]
         else:
             tm = np.eye(4)
@@ -181,7 +182,8 @@ def build(scene, ctx):
             passes = [Pass(TEXGEN_CUBE if kind == "cube" else TEXGEN_2D, target, geo,
                            uniforms={**base, "u_texgen_mode": int(kind == "sphere"),
                                      "u_texture_matrix": tm},
-                           textures={"u_unit0": (next(iter(tex.values())), sampler)})]
+                           textures={"u_unit0": (next(iter(tex.values())), sampler)},
+                           cull=s.cull)]
     else:
         target.release()
         raise StudentError(f"{scene.path or scene.name}: [render] path must be 'pixel' or "

@@ -111,7 +111,7 @@ def build(scene, ctx):
             pipe = pixel_pipeline(ctx, "pixel_main.frag").specialised(s.constants())
             passes = [Pass(pipe, target, rnd.gpu_geometry(s.mesh), uniforms=uniforms,
                            textures={"u_fresnel": tex, "u_env_radiance": (radiance_tex, cube),
-                                     "u_env_irradiance": (irradiance_tex, cube)})]
+                                     "u_env_irradiance": (irradiance_tex, cube)}, cull=s.cull)]
         else:
             # the diffuse map is made for the material, k_d·E/π, as a 1999 application would
             diffuse = CubeTexture(irradiance * np.asarray(scene.material.get("diffuse",
@@ -127,13 +127,13 @@ def build(scene, ctx):
             passes = [
                 Pass(DIFFUSE_PASS, target, rnd.gpu_geometry(s.mesh),
                      uniforms={**base, "u_texgen_mode": 2},
-                     textures={"u_unit0": (diffuse, cube)}),
+                     textures={"u_unit0": (diffuse, cube)}, cull=s.cull),
                 # a transient geometry (the per-vertex cosines): run_passes releases it
                 Pass(MIRROR_PASS[not conductor], target,
                      rnd.gpu_geometry(s.mesh, a_texcoord1=np.stack([cos_nv, 0 * cos_nv], 1)),
                      uniforms={**base, "u_texgen_mode": 0, "u_texture_matrix1": tm1},
                      textures={"u_unit0": (radiance_tex, cube), "u_unit1": tex},
-                     blend=blend, clear=None)]
+                     blend=blend, clear=None, cull=s.cull)]
     except BaseException:
         for obj in own:
             obj.release()

@@ -194,7 +194,7 @@ def build(scene, ctx):
     pipe = _pipeline(ctx, "pixel_main.frag", defines=defines).specialised(
         {**s.constants(), **{k: uniforms[k] for k in ("u_output", "u_transmissive", "u_thin")}})
     passes = [Pass(pipe, target,
-                   rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures=textures)]
+                   rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures=textures, cull=s.cull)]
     ctx.stats[scene.name] = {"maps": {k: f"{p['kind']} {len(maps[k][0])}², n = {v:g}"
                                       for k, v in lobes(scene).items()},
                              "samples": int(p["samples"]), "passes": len(maps) + 1}

@@ -192,10 +192,11 @@ def build(scene, ctx):
             passes = [Pass(pipe, target, rnd.gpu_geometry(s.mesh, a_tangent=tangent),
                            uniforms=uniforms,
                            textures={**bound, "u_normal_map": (
-                               nmap, Sampler("trilinear" if mip else "linear", "repeat"))})]
+                               nmap, Sampler("trilinear" if mip else "linear", "repeat"))},
+                           cull=s.cull)]
         else:
             passes = [Pass(VERTEX, target, rnd.gpu_geometry(s.mesh), uniforms=uniforms,
-                           textures=bound)]
+                           textures=bound, cull=s.cull)]
     except BaseException:
         for obj in own:
             obj.release()

@@ -65,11 +65,12 @@ def build(scene, ctx):
                                                    * np.asarray(mat["light_color"]), 0.0, 1.0))
             # a transient geometry: run_passes releases it
             passes = [Pass(VERTEX_PATH, target, rnd.gpu_geometry(s.mesh, a_texcoord0=coords),
-                           uniforms=uniforms, textures={"u_table": tex})]
+                           uniforms=uniforms, textures={"u_table": tex}, cull=s.cull)]
         else:
             pipe = pixel_pipeline(ctx, "pixel_main.frag").specialised(s.constants())
             passes = [Pass(pipe, target,
-                           rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures={"u_table": tex})]
+                           rnd.gpu_geometry(s.mesh), uniforms=uniforms, textures={"u_table": tex},
+                           cull=s.cull)]
     except BaseException:
         target.release()
         tex.release()

@@ -73,7 +73,7 @@ def build(scene, ctx):
             {**s.constants(), "u_output": uniforms["u_output"]})
     target = Target(scene.width, scene.height, scene.render.get("framebuffer", "float32"))
     passes = [Pass(pipe, target, rnd.gpu_geometry(s.mesh), uniforms=uniforms,
-                   textures={"u_env_radiance": (environment(), Sampler("linear"))})]
+                   textures={"u_env_radiance": (environment(), Sampler("linear"))}, cull=s.cull)]
     ctx.stats[scene.name] = {"path": path, "passes": 1, "environment_res": ENV_RES}
     return passes, target, [target]
 

@@ -137,7 +137,7 @@ def build(scene, ctx):
             pipe = _pixel_pipeline(ctx, "pixel_main.frag").specialised(s.constants())
             passes = [Pass(pipe, target,
                            rnd.gpu_geometry(s.mesh), uniforms=scaled,
-                           textures={"u_t1": tex1, "u_t2": tex2})]
+                           textures={"u_t1": tex1, "u_t2": tex2}, cull=s.cull)]
         else:
             passes = _fixed_passes(scene, ctx, s, base, tex1, tex2, shape1, shape2, s1 * s2,
                                    target, mat, path)
@@ -169,20 +169,23 @@ def _fixed_passes(scene, ctx, s, base, tex1, tex2, shape1, shape2, scale, target
     if path == "multitexture":
         geo = rnd.gpu_geometry(s.mesh, a_texcoord0=coords[:, 0:2], a_texcoord1=coords[:, 2:4])
         return [Pass(MULTITEXTURE, target, geo, uniforms={**unlit, "u_rgb_scale": scale},
-                     textures={"u_unit0": tex1, "u_unit1": tex2})]
+                     textures={"u_unit0": tex1, "u_unit1": tex2}, cull=s.cull)]
     # two passes, one texture each: T1 into the framebuffer, then T2 multiplied in by blending
     g1 = rnd.gpu_geometry(s.mesh, a_texcoord0=coords[:, 0:2])
     g2 = rnd.gpu_geometry(s.mesh, a_texcoord0=coords[:, 2:4])
-    out = [Pass(TEXTURE_PASS, target, g1, uniforms=unlit, textures={"u_unit0": tex1}),
+    out = [Pass(TEXTURE_PASS, target, g1, uniforms=unlit, textures={"u_unit0": tex1},
+                cull=s.cull),
            Pass(TEXTURE_PASS, target, g2, clear=None, blend=MULTIPLY,
                 uniforms={**unlit, "u_color": (1.0, 1.0, 1.0),
-                          "u_texture_matrix0": _texmatrix(shape2)}, textures={"u_unit0": tex2})]
+                          "u_texture_matrix0": _texmatrix(shape2)}, textures={"u_unit0": tex2},
+                cull=s.cull)]
     # restore the tables' scale factors: each (DST_COLOR, ONE) pass of white doubles the frame
     for _ in range(int(round(np.log2(scale)))):
         out.append(Pass(COLOR_PASS, target, g1, clear=None, blend=DOUBLE,
-                        uniforms={**unlit, "u_color": (1.0, 1.0, 1.0)}))
+                        uniforms={**unlit, "u_color": (1.0, 1.0, 1.0)}, cull=s.cull))
     if path == "two_pass_diffuse" and np.any(np.asarray(mat["diffuse"]) > 0):
-        out.append(Pass(COLOR_PASS, target, g1, clear=None, blend=ADD, uniforms=base))
+        out.append(Pass(COLOR_PASS, target, g1, clear=None, blend=ADD, uniforms=base,
+                        cull=s.cull))
     return out
 
 

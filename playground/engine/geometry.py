@@ -18,6 +18,9 @@ class Mesh:
     normals: np.ndarray
     uvs: np.ndarray
     faces: np.ndarray
+    # a closed surface, wound counter-clockwise seen from outside: a viewer outside it sees none
+    # of its back faces, which a pass may then cull (SceneSetup.cull)
+    closed: bool = False
 
     def attributes(self) -> dict:
         return {"a_position": self.positions, "a_normal": self.normals, "a_uv": self.uvs}
@@ -45,7 +48,7 @@ def sphere(radius: float = 1.0, segments: int = 64, rings: int = 32) -> Mesh:
     n = np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), np.sin(theta) * np.cos(phi)], -1)
     n = n.reshape(-1, 3)
     uv = np.stack([uu, vv], -1).reshape(-1, 2)
-    return Mesh(radius * n, n, uv, _grid_faces(segments, rings))
+    return Mesh(radius * n, n, uv, _grid_faces(segments, rings), closed=True)
 
 
 def torus(major_radius: float = 1.0, minor_radius: float = 0.4, segments: int = 64,
@@ -59,7 +62,7 @@ def torus(major_radius: float = 1.0, minor_radius: float = 0.4, segments: int = 
     n = np.cos(psi)[..., None] * ring + np.sin(psi)[..., None] * np.array([0.0, 1.0, 0.0])
     p = major_radius * ring + minor_radius * n
     return Mesh(p.reshape(-1, 3), n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2),
-                _grid_faces(segments, sides))
+                _grid_faces(segments, sides), closed=True)
 
 
 def quad(width: float = 2.0, height: float = 2.0) -> Mesh:
@@ -80,8 +83,9 @@ def load(path) -> Mesh:
     tm = trimesh.load(path, force="mesh", process=True)
     uv = getattr(tm.visual, "uv", None)
     uv = np.zeros((len(tm.vertices), 2)) if uv is None else np.asarray(uv, dtype=np.float64)
+    # closed where trimesh finds a watertight, consistently wound surface of positive volume
     return Mesh(np.asarray(tm.vertices, dtype=np.float64), np.asarray(tm.vertex_normals),
-                uv, np.asarray(tm.faces, dtype=np.uint32))
+                uv, np.asarray(tm.faces, dtype=np.uint32), closed=bool(tm.is_volume))
 
 
 BUILDERS = {"sphere": sphere, "torus": torus, "quad": quad}
@@ -94,7 +98,7 @@ def instances(mesh: Mesh, offsets) -> Mesh:
     n = len(mesh.positions)
     faces = np.concatenate([mesh.faces + np.uint32(k * n) for k in range(len(off))])
     return Mesh(np.concatenate([mesh.positions + o for o in off]), np.tile(mesh.normals, (len(off), 1)),
-                np.tile(mesh.uvs, (len(off), 1)), faces.astype(np.uint32))
+                np.tile(mesh.uvs, (len(off), 1)), faces.astype(np.uint32), closed=mesh.closed)
 
 
 def build(spec: dict, base_dir: Path | None = None) -> Mesh:

@@ -281,6 +281,8 @@ class Pass:
     textures: dict = field(default_factory=dict)   # uniform name -> Texture or (Texture, Sampler)
     blend: Blend | None = None
     depth_test: bool = True
+    cull: bool = False                              # back faces culled (WebGPU's cullMode
+    #                                                 "back"); SceneSetup.cull says where safe
     depth_func: str = "<="                          # "<=" lets later passes redraw the same surface
     clear: tuple | None = (0.0, 0.0, 0.0, 0.0)      # None keeps what earlier passes wrote
 
@@ -338,7 +340,8 @@ def run(p: Pass) -> None:
     import moderngl
     ctx = gpu.context()
     prog = program(p.pipeline)
-    flags = (moderngl.DEPTH_TEST if p.depth_test else 0) | (moderngl.BLEND if p.blend else 0)
+    flags = (moderngl.DEPTH_TEST if p.depth_test else 0) | (moderngl.BLEND if p.blend else 0) | \
+        (moderngl.CULL_FACE if p.cull else 0)
     units = []
     cube_seamless = {b[1].seamless for b in p.textures.values()
                      if isinstance(b, tuple) and isinstance(b[0], CubeTexture)}

@@ -39,7 +39,7 @@ def aux_buffer(scene, s: SceneSetup | None = None) -> np.ndarray:
     s = s or setup(scene)
     target = Target(scene.width, scene.height)
     try:
-        run(Pass(AUX, target, gpu_geometry(s.mesh), uniforms=s.uniforms()))
+        run(Pass(AUX, target, gpu_geometry(s.mesh), uniforms=s.uniforms(), cull=s.cull))
         return target.read()
     finally:
         target.release()
@@ -99,7 +99,8 @@ def gbuffer(scene, s: SceneSetup | None = None) -> dict:
     out = {}
     try:
         for what, name in ((0, "normal"), (1, "position")):
-            run(Pass(GBUFFER, target, gpu_geometry(s.mesh), uniforms={**s.uniforms(), "u_what": what}))
+            run(Pass(GBUFFER, target, gpu_geometry(s.mesh),
+                     uniforms={**s.uniforms(), "u_what": what}, cull=s.cull))
             px = target.read()
             out[name] = px[..., :3].astype(np.float64)
         out["coverage"] = px[..., 3] > 0.5

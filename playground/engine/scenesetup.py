@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -27,6 +28,20 @@ class SceneSetup:
                 "u_forward": self.camera.forward, "u_orthographic": int(self.camera.orthographic),
                 "u_light_dir": light.direction, "u_light_color": light.color,
                 "u_exact_sphere": self.exact_sphere}
+
+    @cached_property
+    def cull(self) -> bool:
+        """Whether the scene's passes may cull back faces, as pyrender does for one-sided
+        materials: only where no back face can be seen. That holds for a closed mesh
+        (``Mesh.closed``) wholly in front of the near plane: the viewer is then outside it, every
+        ray meets a front face before any back face, and no clipping opens the surface. Half the
+        triangles are then neither set up nor shaded (`playground bench --frames`)."""
+        if not self.mesh.closed:
+            return False
+        p = self.mesh.positions
+        clip = p @ self.camera.view_projection[:3, :3].T + self.camera.view_projection[:3, 3]
+        w = p @ self.camera.view_projection[3, :3] + self.camera.view_projection[3, 3]
+        return bool(np.all(w > 0) and np.all(clip[:, 2] > -w))
 
     def constants(self) -> dict:
         """The uniforms of glsl_fixed/surface.glsl that a scene fixes, for
