@@ -29,6 +29,7 @@ def _box_file(tmp_path, drop_face=False, flip=False):
 def test_closed_meshes_are_the_generated_solids_and_volumes_from_files(tmp_path):
     assert geometry.sphere().closed and geometry.torus().closed
     assert not geometry.quad().closed
+    assert not geometry.sphere(-1.0).closed and not geometry.torus(1.0, -0.4).closed   # inside out
     assert geometry.instances(geometry.sphere(), [[0, 0, 0], [3, 0, 0]]).closed
     assert not geometry.instances(geometry.quad(), [[0, 0, 0], [3, 0, 0]]).closed
     assert geometry.load(_box_file(tmp_path)).closed

@@ -48,7 +48,8 @@ def sphere(radius: float = 1.0, segments: int = 64, rings: int = 32) -> Mesh:
     n = np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), np.sin(theta) * np.cos(phi)], -1)
     n = n.reshape(-1, 3)
     uv = np.stack([uu, vv], -1).reshape(-1, 2)
-    return Mesh(radius * n, n, uv, _grid_faces(segments, rings), closed=True)
+    # a negative radius turns it inside out: its faces then wind clockwise seen from outside
+    return Mesh(radius * n, n, uv, _grid_faces(segments, rings), closed=radius > 0)
 
 
 def torus(major_radius: float = 1.0, minor_radius: float = 0.4, segments: int = 64,
@@ -62,7 +63,7 @@ def torus(major_radius: float = 1.0, minor_radius: float = 0.4, segments: int = 
     n = np.cos(psi)[..., None] * ring + np.sin(psi)[..., None] * np.array([0.0, 1.0, 0.0])
     p = major_radius * ring + minor_radius * n
     return Mesh(p.reshape(-1, 3), n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2),
-                _grid_faces(segments, sides), closed=True)
+                _grid_faces(segments, sides), closed=major_radius > 0 and minor_radius > 0)
 
 
 def quad(width: float = 2.0, height: float = 2.0) -> Mesh:
