@@ -183,3 +183,13 @@ def edit(path: Path, old: str, new: str) -> int:
     assert text.count(old) == 1, f"{old!r} not found once in {path}"
     path.write_text(text.replace(old, new))
     return text[:text.index(old)].count("\n") + 1
+
+
+def full_marks(lesson_id: str) -> float:
+    """The most a submission of the lesson scores, from its lesson.toml as the grader has it:
+    every check's points once and the image points once per scene, held-back scenes included."""
+    from playground.checking import lessons
+    lesson = lessons.get(lesson_id)
+    points = dict(lesson.points)
+    return float(sum(v for k, v in points.items() if k != "image")
+                 + points.get("image", 1) * len(lesson.scenes))

@@ -11,6 +11,9 @@ import pytest
 
 from playground.grading import autograder
 from playground.checking import lessons
+from lesson_helpers import full_marks
+
+FULL = full_marks("phong-table")  # phong-table's points, every scene's image included
 
 LESSON = lessons.get("phong-table")
 SUBMISSIONS = lessons.REPO / "tests" / "submissions" / "phong-table"
@@ -67,7 +70,7 @@ def _run(bundle, tmp_path, files_from, warm=False, **env_extra):
 
 def test_run_autograder_grades_a_correct_submission(bundle, tmp_path):
     res = _run(bundle, tmp_path, LESSON.solution_dir, warm=True)
-    assert res["score"] == sum(t["max_score"] for t in res["tests"]) == 12
+    assert res["score"] == sum(t["max_score"] for t in res["tests"]) == FULL
     for t in res["tests"]:
         assert set(t) >= {"name", "number", "score", "max_score", "output", "visibility", "status"}
         assert t["status"] == "passed" and t["visibility"] in {"visible", "hidden",
@@ -80,7 +83,7 @@ def test_run_autograder_says_when_the_container_alone_isolates(bundle, tmp_path)
     """No bubblewrap in the container (here: none on PATH): graded all the same, and
     results.json says what isolated the submission."""
     res = _run(bundle, tmp_path, LESSON.solution_dir, PATH="/nonexistent")
-    assert res["score"] == 12
+    assert res["score"] == FULL
     assert "isolation: the Gradescope container alone" in res["output"]
     assert "bubblewrap is not installed" in res["output"]
 
@@ -89,7 +92,7 @@ def test_run_autograder_grades_a_wrong_submission(bundle, tmp_path):
     res = _run(bundle, tmp_path, SUBMISSIONS / "wrong_exponent")
     table = next(t for t in res["tests"] if t["name"] == "phong-table: table")
     assert table["status"] == "failed" and table["score"] == 0 and "exponent" in table["output"]
-    assert 0 < res["score"] < 12
+    assert 0 < res["score"] < FULL
 
 
 def test_visibility_and_numbers_come_from_lesson_metadata():

@@ -9,6 +9,9 @@ import pytest
 from playground.engine import images
 from playground import cli
 from playground.checking import lessons
+from lesson_helpers import full_marks
+
+FULL = full_marks("phong-table")  # phong-table's points, every scene's image included
 
 SOLUTION = lessons.get("phong-table").solution_dir
 SCENE = lessons.get("phong-table").path / "scenes" / "torus_phong_n5.toml"
@@ -35,7 +38,7 @@ def test_check_json_schema_and_pictures(tmp_path):
     assert r.returncode == 0, r.stderr
     v = json.loads(r.stdout)
     assert v["lesson"] == "phong-table" and v["passed"] is True
-    assert v["score"] == v["max_score"] == 12
+    assert v["score"] == v["max_score"] == FULL
     names = [c["name"] for c in v["checks"]]
     assert names[:3] == ["table", "texcoords", "shader"]
     img = next(c for c in v["checks"] if c["kind"] == "image")
@@ -306,7 +309,7 @@ def test_the_program_ends_with_everything_done_and_nothing_left(tmp_path):
                         "-o", tmp_path / "pics"], capture_output=True, text=True, timeout=120,
                        env=dict(os.environ, TMPDIR=str(tmp)))
     assert r.returncode == 0, r.stderr
-    assert r.stdout.rstrip().splitlines()[-1].startswith("PASS  score 12/12"), r.stdout
+    assert r.stdout.rstrip().splitlines()[-1].startswith(f"PASS  score {FULL:g}/{FULL:g}"), r.stdout
     scenes = lessons.get("phong-table").scenes
     assert all((tmp_path / "pics" / f"{s}.png").is_file() and
                (tmp_path / "pics" / f"{s}_yours.exr").is_file() for s in scenes)

@@ -234,7 +234,8 @@ def test_scenes_build_only_what_they_use(ctx):
         assert st["passes"] == (2 if (kind == "paraboloid" and sc.render["path"] == "vertex") else 1)
     keys = [CALLS.map_key(LESSON.scene(n)) for n in LESSON.scenes]
     assert keys.count(CALLS.map_key(LESSON.scene("mirror_paraboloid"))) == 4   # one build for four
-    assert len(set(keys)) == 3                  # three builds for the eight scenes
+    assert len(set(keys)) == 4                  # four builds for the nine scenes (the held-back
+    #                                             ball's sphere map is made for its own view)
 
 
 def test_bench_quick_run_and_its_claims(ctx, tmp_path):

@@ -30,6 +30,9 @@ from playground.checking import lessons
 from playground.grading.grade import grade
 from playground.grading.ids import safe_id
 from playground.grading.htmlreport import page_name
+from lesson_helpers import full_marks
+
+FULL = full_marks("phong-table")  # phong-table's points, every scene's image included
 
 REPO = Path(__file__).resolve().parent.parent
 PHONG = lessons.get("phong-table")
@@ -467,7 +470,7 @@ def test_the_whole_class_is_graded_in_time(graded):
 def test_correct_students_get_full_marks(graded):
     for name in ("good", NON_UTF8_GOOD):
         v = load(graded["results"], name)
-        assert v["passed"] is True and v["score"] == v["max_score"] == 12, name
+        assert v["passed"] is True and v["score"] == v["max_score"] == FULL, name
         assert [c["name"] for c in v["checks"]] == CHECKS
 
 
@@ -541,7 +544,7 @@ def test_writes_outside_the_sandbox_change_nothing(graded):
     assert not (graded["class"] / "planted").exists()
     assert not (graded["results"] / "stray.txt").exists()
     # the victim was graded normally, and the gradebook is the grader's
-    assert load(graded["results"], "good")["score"] == 12
+    assert load(graded["results"], "good")["score"] == FULL
     assert (graded["results"] / "gradebook.csv").read_text().startswith("student,id,")
 
 
@@ -616,7 +619,7 @@ def test_non_utf8_names_stay_two_students(graded):
     good, wrong = safe_id(NON_UTF8_GOOD), safe_id(NON_UTF8_WRONG)
     assert set(mine) == {good, wrong} and good != wrong
     assert mine[good][0] == mine[wrong][0] == "stud\ufffdent"
-    assert float(mine[good][2]) == 12 and float(mine[wrong][2]) == 4
+    assert float(mine[good][2]) == FULL and float(mine[wrong][2]) == 4
     for name in (NON_UTF8_GOOD, NON_UTF8_WRONG):
         v = load(graded["results"], name)
         assert v["student"] == "stud\ufffdent" and v["id"] == safe_id(name)
@@ -665,7 +668,7 @@ def test_gradebook_has_one_row_per_student(graded):
         for r in rows:
             v = json.loads((results / "students" / r["id"] / "phong-table.json").read_text())
             assert float(r["phong-table"]) == float(r["total"]) == v["score"]
-            assert float(r["max"]) == 12
+            assert float(r["max"]) == FULL
 
 
 def test_junit_has_one_testcase_per_student_and_check(graded):
@@ -707,7 +710,7 @@ def test_cli_grade(tmp_path):
     # one plain line per student as it finishes (in parallel: either order)
     assert sorted(line.split(" ", 1)[0] for line in lines) == ["[1/2]", "[2/2]"], r.stderr
     assert sorted(line.split(" ", 1)[1] for line in lines) == \
-        ["alice: phong-table 12/12", "bob: phong-table 4/12"], r.stderr
+        [f"alice: phong-table {FULL:g}/{FULL:g}", f"bob: phong-table 4/{FULL:g}"], r.stderr
     assert "\r" not in r.stderr and "\x1b" not in r.stderr          # no progress bar: no TTY
     assert "graded 2 students" in r.stdout
     assert (tmp_path / "out" / "gradebook.csv").is_file()
@@ -790,7 +793,7 @@ def test_unprivileged_grader():
             if keyword:
                 assert keyword in "\n".join(c["messages"][0] for c in v["checks"]
                                             if c["messages"]), name
-        assert load(base / "results", "good")["score"] == 12
+        assert load(base / "results", "good")["score"] == FULL
         msg = by_name(load(base / "results", "reads_what_it_must_not"))["table"]["messages"][0]
         for entry in msg.split("RuntimeError: ", 1)[1].split("; "):
             assert entry.rpartition(": ")[2] in ("FileNotFoundError", "PermissionError"), entry
@@ -830,5 +833,5 @@ def test_grading_without_bubblewrap_refuses_or_warns(tmp_path):
     assert r.stderr.count("have no integrity") == 2, r.stderr       # first and last word
     assert "have no integrity" in (tmp_path / "out" / "report" / "index.html").read_text()
     v = json.loads((tmp_path / "out" / "students" / "alice" / "phong-table.json").read_text())
-    assert v["score"] == 12 and "have no integrity" in v["messages"][0]
+    assert v["score"] == FULL and "have no integrity" in v["messages"][0]
 

@@ -13,6 +13,9 @@ from pathlib import Path
 
 from playground.checking import lessons
 from playground.grading.grade import layout
+from lesson_helpers import full_marks
+
+FULL = full_marks("phong-table")  # phong-table's points, every scene's image included
 
 PHONG = lessons.get("phong-table")
 ALL = lessons.all_lessons()
@@ -52,8 +55,8 @@ def test_grading_a_class_with_odd_folders(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = {line.split(" ", 1)[1].split(":", 1)[0]: line for line in r.stderr.splitlines()
              if line.startswith("[")}
-    assert "phong-table 0/12" in lines["dave"] and "did you mean phong-table/?" in lines["dave"]
-    assert "phong-table 12/12" in lines["erin"] and "taken as phong-table/" in lines["erin"]
+    assert f"phong-table 0/{FULL:g}" in lines["dave"] and "did you mean phong-table/?" in lines["dave"]
+    assert f"phong-table {FULL:g}/{FULL:g}" in lines["erin"] and "taken as phong-table/" in lines["erin"]
     page = next((tmp_path / "out" / "report").glob("dave*.html")).read_text()
     assert "did you mean phong-table/?" in page
     index = (tmp_path / "out" / "report" / "index.html").read_text()

@@ -17,6 +17,9 @@ from playground.checking import lessons
 from playground.grading import ids as ids_mod
 from playground.grading.gradeoutput import csv_cell, write_all
 from playground.grading.ids import class_ids, safe_id, terminal
+from lesson_helpers import full_marks
+
+FULL = full_marks("phong-table")  # phong-table's points, every scene's image included
 
 PHONG = lessons.get("phong-table")
 ROOT = os.geteuid() == 0
@@ -220,8 +223,8 @@ def test_grade_a_class_of_odd_names_with_relative_paths(tmp_path, monkeypatch, c
     assert ".DS_Store" in err                       # said to be skipped
     got = {v["student"]: v for v in verdicts}
     assert set(got) == students and len(verdicts) == len(students)
-    assert got["good"]["score"] == got["good"]["max_score"] == 12, got["good"]["messages"]
-    assert got[CYRILLIC]["score"] == 12, got[CYRILLIC]["messages"]
+    assert got["good"]["score"] == got["good"]["max_score"] == FULL, got["good"]["messages"]
+    assert got[CYRILLIC]["score"] == FULL, got[CYRILLIC]["messages"]
     assert got[".alice"]["id"] != got["alice"]["id"]
     assert "named pipe" in got["a_fifo"]["messages"][0]
     assert "a file" in got["a_file"]["messages"][0]
@@ -239,6 +242,6 @@ def test_grade_a_class_of_odd_names_with_relative_paths(tmp_path, monkeypatch, c
         assert (results / "students" / r["id"] / "phong-table.json").is_file()
         assert all(not c.startswith(("=", "+", "-", "@", "\t", "\r")) for c in r.values()), r
     by_id = {r["id"]: r for r in rows}
-    assert float(by_id["good"]["total"]) == 12
+    assert float(by_id["good"]["total"]) == FULL
     assert by_id[got[FORMULA]["id"]]["student"] == "'" + FORMULA
     assert (results / "report" / "index.html").is_file()

@@ -3,6 +3,7 @@ truth.py are stubs that replay recorded answers, the optics that compute tables,
 are left behind — with the very verdicts the instructor's copy gives."""
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -45,6 +46,9 @@ def test_export_student_pack_has_no_solutions(pack, tmp_path):
                         SOLUTION, "--no-images"], capture_output=True, text=True, cwd=pack,
                        env=in_pack(pack))
     assert r.returncode == 0, r.stdout + r.stderr
+    # and says that the grader checks one scene more
+    held = lessons.get("phong-table").held_back
+    assert f"the grader also checks {held[0]}, a scene held back from this pack" in r.stdout
     # and a second export into the same folder is refused without touching it
     r = pg("export-student", pack)
     assert r.returncode == 2 and "not empty" in r.stderr
@@ -81,11 +85,15 @@ def test_the_pack_holds_no_truth(pack):
     assert "a student pack holds no truth" in r.stdout, r.stdout + r.stderr
 
 
-def _verdicts(root, subs, env):
-    """Each submission's verdict, checked by the copy of the playground at ``root``: one process."""
+def _verdicts(root, subs, env, students=True):
+    """Each submission's verdict, checked by the copy of the playground at ``root``: one process.
+    ``students``: the lessons as the pack has them, their held-back scenes left out (in the
+    pack itself they are not there anyway); else as the grader has them."""
     code = ("import json, sys\nfrom playground.checking import checker, lessons\n"
             "for lid, sub in json.loads(sys.argv[1]):\n"
-            "    v = checker.check(lessons.get(lid), sub, None, with_flip=False, pictures='none')\n"
+            "    lesson = lessons.get(lid)\n"
+            f"    lesson = lesson.for_students() if {students} else lesson\n"
+            "    v = checker.check(lesson, sub, None, with_flip=False, pictures='none')\n"
             "    print(json.dumps([[c.name, c.status, c.messages] for c in v.checks]))\n")
     r = subprocess.run([sys.executable, "-c", code, json.dumps(subs)], capture_output=True,
                        text=True, cwd=root, env=env, timeout=600)
@@ -204,3 +212,71 @@ def test_a_finer_table_than_recorded_is_not_failed_in_the_pack(pack, tmp_path):
     assert table[0][1] == "pass", table[0]
     assert table[1][1] == "warn" and "not checked here" in table[1][2][0], table[1]
     assert [c[1] for c in live if c[0] != "table"] == [c[1] for c in packed if c[0] != "table"]
+
+
+# ---- held-back scenes ------------------------------------------------------------------------------
+def test_the_pack_leaves_the_held_back_scenes_out(pack):
+    """No scene file, no reference, no metadata entry: in the pack the lesson has only the
+    scenes it shows (and the pack's own check of the solution passes without them)."""
+    code = ("import json\nfrom playground.checking import lessons\n"
+            "print(json.dumps({l.id: [l.scenes, l.held_back] for l in lessons.all_lessons()}))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=pack,
+                       env=in_pack(pack))
+    seen = json.loads(r.stdout)
+    for lesson in lessons.all_lessons():
+        mine = pack / "lessons" / lesson.path.name
+        assert seen[lesson.id] == [lesson.for_students().scenes, []]
+        meta = json.loads((mine / "reference" / "meta.json").read_text())
+        for name in lesson.held_back:
+            assert not (mine / "scenes" / f"{name}.toml").exists()
+            assert not (mine / "reference" / f"{name}.exr").exists()
+            assert name not in meta["scenes"] and name in lesson.scenes
+
+
+def test_the_pack_holds_no_answer_for_what_only_a_held_back_scene_asks(pack):
+    """The truth a check of the solution asks for its held-back scenes and for nothing else
+    (recorded with the scenes and without them): not one of those answers is in the pack."""
+    from playground.checking import checker
+    only_there = {}
+    for lesson in lessons.all_lessons():
+        keys = []
+        for shown in (lesson.for_students(), lesson):
+            with answers.recording() as rec:
+                checker.check(shown, lesson.solution_dir, None, with_flip=False, pictures="none")
+            keys.append(set(rec.calls))
+        only_there[lesson.id] = keys[1] - keys[0]
+        store = answers.Store.at(pack / "lessons" / lesson.path.name / "reference" / answers.FILE)
+        assert not only_there[lesson.id] & set(store.calls), lesson.id
+    # the held-back scenes ask the truth what nothing else asks (envmaps and the GLSL-only
+    # lessons record no truth for a scene's own inputs: their images alone decide there)
+    assert {lid for lid, k in only_there.items() if k} >= {"phong-table", "torrance-sparrow",
+                                                           "fresnel"}, only_there
+
+
+def test_a_copy_of_the_recorded_answers_passes_the_pack_and_fails_the_grader(pack, tmp_path):
+    """The attack the held-back scenes close: phong_table() replaced by a lookup of the tables
+    the pack can answer for (every visible scene's and probe's, as exact as the truth), zeros
+    for anything else. The pack passes it; the grader fails its table and the held-back image."""
+    lesson = lessons.get("phong-table")
+    calls, truth = lesson.module("calls"), lesson.module("truth")
+    visible = [lesson.scene(n) for n in lesson.for_students().scenes]
+    known = {(float(e), int(s)): truth.table_truth(e, s).tolist()
+             for _, e, s in calls.table_requests(visible)}
+    sub = tmp_path / "copier"
+    sub.mkdir()
+    (sub / "phong.frag").write_text((SOLUTION / "phong.frag").read_text())
+    (sub / "phong.py").write_text((SOLUTION / "phong.py").read_text() + f"""
+
+KNOWN = {known!r}
+
+
+def phong_table(exponent, size):
+    import numpy as np
+    return np.array(KNOWN.get((float(exponent), int(size)), [0.0] * int(size)))
+""")
+    packed = _verdicts(pack, [(lesson.id, str(sub))], in_pack(pack) | {**os.environ,
+                                                                      "PYTHONPATH": str(pack)})[0]
+    assert all(c[1] == "pass" for c in packed), packed
+    graded = _verdicts(lessons.REPO, [(lesson.id, str(sub))], {**os.environ}, students=False)[0]
+    failed = {c[0] for c in graded if c[1] == "fail"}
+    assert failed == {"table"} | {f"image: {n}" for n in lesson.held_back}, graded

@@ -6,7 +6,7 @@ import importlib
 import os
 import sys
 import types
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..engine import scene as scene_mod
@@ -55,6 +55,19 @@ class Lesson:
     call_time_limit: float = 5.0     # seconds for one student call (the whole run: time_limit)
     imports: tuple = ("numpy",)      # what student code may import besides the standard library
     meta: dict = field(default_factory=dict)
+    # scenes the student pack leaves out, with their references and the answers to their inputs:
+    # graded, never shown, so that no recorded answer can stand in for the student's code
+    held_back: list = field(default_factory=list)
+
+    @property
+    def not_here(self) -> list:
+        """Held-back scenes this copy does not hold (in the student pack: all of them)."""
+        return [n for n in self.meta.get("held_back", []) if n not in self.scenes]
+
+    def for_students(self) -> "Lesson":
+        """The lesson as the student pack has it: without its held-back scenes."""
+        return replace(self, scenes=[n for n in self.scenes if n not in self.held_back],
+                       held_back=[])
 
     @property
     def reference_dir(self) -> Path:
@@ -146,8 +159,16 @@ def load(path: Path) -> Lesson:
     missing = [k for k in ("id", "title", "student_files", "scenes") if k not in meta]
     if missing:
         raise LessonError(f"{meta_path}: missing keys {missing}")
+    held_back = list(meta.get("held_back", []))
+    if set(held_back) - set(meta["scenes"]):
+        raise LessonError(f"{meta_path}: held_back names scenes that are not in scenes: "
+                          f"{sorted(set(held_back) - set(meta['scenes']))}")
+    # the student pack has no file of a held-back scene (export-student leaves them out)
+    scenes = [n for n in meta["scenes"]
+              if n not in held_back or (path / "scenes" / f"{n}.toml").is_file()]
     return Lesson(id=meta["id"], title=meta["title"], order=int(meta.get("order", 99)), path=path,
-                  student_files=list(meta["student_files"]), scenes=list(meta["scenes"]),
+                  student_files=list(meta["student_files"]), scenes=scenes,
+                  held_back=[n for n in held_back if n in scenes],
                   tolerance=dict(meta.get("tolerance", {})), points=dict(meta.get("points", {})),
                   time_limit=float(meta.get("time_limit", 20.0)),
                   memory_limit_mb=int(meta.get("memory_limit_mb", 4096)),

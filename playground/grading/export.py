@@ -1,6 +1,7 @@
 """``playground export-student DIR``: the project as a student pack, without any solution."""
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -42,7 +43,9 @@ pictures in the terminal, `--json` the verdict as JSON. Exit code 0: everything 
 check fails; 2: the command could not run (a wrong lesson name, a missing folder).
 
 Your Python runs in a sandbox where `bwrap` is installed, with a time budget per call; it may
-import the standard library and numpy (and your own files). The grader runs the very same check.
+import the standard library and numpy (and your own files). The grader runs the very same check,
+on every scene here and on one more per lesson that this pack does not hold (a held-back scene,
+with inputs of its own): code that is right for the scenes here for the right reasons passes it.
 
 ## Commands that need the instructor's copy
 
@@ -63,6 +66,19 @@ LESSON_LEFT_OUT = ("solution", "__pycache__", "*.pyc", "truth.py", "bench.py", "
 
 class ExportError(ValueError):
     pass
+
+
+def _leave_out_held_back(lesson, mine: Path) -> None:
+    """The pack's copy of a lesson without its held-back scenes: no scene file, no reference,
+    no entry in the references' metadata (lessons.load then leaves them out of the lesson)."""
+    for name in lesson.held_back:
+        (mine / "scenes" / f"{name}.toml").unlink()
+        (mine / "reference" / f"{name}.exr").unlink(missing_ok=True)
+    meta = mine / "reference" / "meta.json"
+    if lesson.held_back and meta.is_file():
+        m = json.loads(meta.read_text())
+        m["scenes"] = {k: v for k, v in m.get("scenes", {}).items() if k not in lesson.held_back}
+        meta.write_text(json.dumps(m, indent=2) + "\n")
 
 
 def export_student(dest: Path, lesson_ids=None, truth: bool = False) -> Path:
@@ -90,8 +106,10 @@ def export_student(dest: Path, lesson_ids=None, truth: bool = False) -> Path:
         left_out = [p for p in LESSON_LEFT_OUT if not (truth and p == "truth.py")]
         shutil.copytree(lesson.path, mine, ignore=shutil.ignore_patterns(*left_out))
         if not truth:
+            _leave_out_held_back(lesson, mine)
             (mine / "truth.py").write_text(answers.stub_source(lesson), encoding="utf-8")
-            recording.record(lesson, mine / "reference" / answers.FILE)
+            # recorded from the lesson the pack has: nothing a held-back scene alone asks for
+            recording.record(lesson.for_students(), mine / "reference" / answers.FILE)
     for part in TRUTH if not truth else []:
         (dest / part).unlink(missing_ok=True)
     chosen = [l for l in lessons.all_lessons() if not lesson_ids or l.id in lesson_ids]
