@@ -57,7 +57,8 @@ def print_verdict(v, out_dir) -> None:
               + terminal(v.log.strip()[-1500:], keep_lines=True).replace("\n", "\n    "))
     not_here = lessons.get(v.lesson).not_here
     if not_here:
-        print(f"  the grader also checks {', '.join(not_here)}, a scene held back from this pack "
+        what = "a scene" if len(not_here) == 1 else "scenes"
+        print(f"  the grader also checks {', '.join(not_here)}, {what} held back from this pack "
               "(inputs of its own): code that is right here for the right reasons passes it")
     pics = f"   pictures: {out_dir}/" if out_dir else ""
     print(f"{'PASS' if v.passed else 'FAIL'}  score {v.score:g}/{v.max_score:g}  "
