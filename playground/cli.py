@@ -249,7 +249,10 @@ def schema_markdown() -> str:
 
 def cmd_list(a) -> int:
     for l in lessons.all_lessons():
-        print(f"{l.order:3}  {l.id:20} {l.title}  ({len(l.scenes)} scenes; edit: "
+        # the instructor's copy names the scenes it holds back; the student pack, the ones it lacks
+        held = f", {len(l.held_back)} held back from the student pack" if l.held_back else \
+            f", and {len(l.not_here)} more the grader checks" if l.not_here else ""
+        print(f"{l.order:3}  {l.id:20} {l.title}  ({len(l.scenes)} scenes{held}; edit: "
               f"{', '.join(l.student_files)})")
     return 0
 

@@ -27,6 +27,8 @@ def pg(*args, cwd=None):
 def test_list_and_doctor():
     r = pg("list")
     assert r.returncode == 0 and "phong-table" in r.stdout
+    assert f"({len(lessons.get('phong-table').scenes)} scenes, 1 held back from the student " \
+           "pack; edit: phong.py, phong.frag)" in r.stdout
     r = pg("doctor")
     assert r.returncode == 0
     assert "renderer" in r.stdout and "mesa_version" in r.stdout and "seamless_cube_map" in r.stdout

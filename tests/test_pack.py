@@ -49,6 +49,10 @@ def test_export_student_pack_has_no_solutions(pack, tmp_path):
     # and says that the grader checks one scene more
     held = lessons.get("phong-table").held_back
     assert f"the grader also checks {held[0]}, a scene held back from this pack" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "playground", "list"], capture_output=True,
+                       text=True, cwd=pack, env=in_pack(pack))
+    shown = len(lessons.get("phong-table").for_students().scenes)
+    assert f"({shown} scenes, and 1 more the grader checks; edit: phong.py" in r.stdout, r.stdout
     # and a second export into the same folder is refused without touching it
     r = pg("export-student", pack)
     assert r.returncode == 2 and "not empty" in r.stderr
