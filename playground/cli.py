@@ -36,7 +36,7 @@ def _fmt_figures(f: dict) -> str:
             f"over {f['percent_over_fail']:.2f}%{energy}{nan}{flip}")
 
 
-def print_verdict(v, out_dir) -> None:
+def print_verdict(v, out_dir, lesson) -> None:
     from .grading.ids import terminal      # what the student's code printed may hold ESC
     print(f"{v.lesson}: {terminal(v.submission)}")
     said: dict = {}                 # messages -> the check that said them first
@@ -55,7 +55,7 @@ def print_verdict(v, out_dir) -> None:
     if v.log.strip() and not v.passed:
         print("  your Python printed:\n    "
               + terminal(v.log.strip()[-1500:], keep_lines=True).replace("\n", "\n    "))
-    not_here = lessons.get(v.lesson).not_here
+    not_here = lesson.not_here
     if not_here:
         what = "a scene" if len(not_here) == 1 else "scenes"
         print(f"  the grader also checks {', '.join(not_here)}, {what} held back from this pack "
@@ -90,7 +90,7 @@ def cmd_check(a) -> int:
     if a.json:
         print(json.dumps(v.to_dict(), indent=2, default=str))
     else:
-        print_verdict(v, out_dir)
+        print_verdict(v, out_dir, lesson)
     if a.timings and not a.json:
         print("timings, from the import of playground.cli (Python's own start is not in them):")
         for what, seconds in v.timings.items():
@@ -168,7 +168,7 @@ def cmd_check_all(a) -> int:
                      "PASS" if v.passed else "FAIL", f"{worst:.4f}", f"{v.seconds * 1000:.0f}"))
         ok &= v.passed
         if not v.passed:
-            print_verdict(v, OUT / "check-all" / lesson.id)
+            print_verdict(v, OUT / "check-all" / lesson.id, lesson)
     head = ("lesson", "images", "verdict", "worst error", "ms")
     widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(5)]
     for r in [head] + rows:

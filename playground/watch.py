@@ -32,7 +32,7 @@ def _preview(v) -> dict:
 def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False,
           max_runs: int | None = None, show=print, after=None) -> int:
     """Check ``folder`` now and after every change, each verdict printed by ``print_verdict(v,
-    out_dir)`` (the CLI's), then ``after(v)`` if given (a lesson view made with the new code);
+    out_dir, lesson)`` (the CLI's), then ``after(v)`` if given (a lesson view made with the new code);
     ``max_runs`` stops after that many checks (for tests and scripts). Returns 0 when the last
     check passed, 1 when it failed; Ctrl-C stops it quietly."""
     import watchfiles
@@ -52,7 +52,7 @@ def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False
             v = check(lesson, folder, out_dir, started=started)
             runs += 1
             passed = v.passed
-            print_verdict(v, out_dir)
+            print_verdict(v, out_dir, lesson)
             if after is not None:
                 after(v)
             now = _preview(v)

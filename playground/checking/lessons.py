@@ -55,19 +55,23 @@ class Lesson:
     call_time_limit: float = 5.0     # seconds for one student call (the whole run: time_limit)
     imports: tuple = ("numpy",)      # what student code may import besides the standard library
     meta: dict = field(default_factory=dict)
-    # scenes the student pack leaves out, with their references and the answers to their inputs:
-    # graded, never shown, so that no recorded answer can stand in for the student's code
-    held_back: list = field(default_factory=list)
+
+    # lesson.toml's held_back: scenes the student pack leaves out, with their references and the
+    # answers to their inputs — graded, never shown, so no recorded answer stands in for the
+    # student's code
+    @property
+    def held_back(self) -> list:
+        """The held-back scenes this copy holds (none in the student pack)."""
+        return [n for n in self.meta.get("held_back", []) if n in self.scenes]
 
     @property
     def not_here(self) -> list:
-        """Held-back scenes this copy does not hold (in the student pack: all of them)."""
+        """The held-back scenes this copy does not hold (in the student pack: all of them)."""
         return [n for n in self.meta.get("held_back", []) if n not in self.scenes]
 
     def for_students(self) -> "Lesson":
         """The lesson as the student pack has it: without its held-back scenes."""
-        return replace(self, scenes=[n for n in self.scenes if n not in self.held_back],
-                       held_back=[])
+        return replace(self, scenes=[n for n in self.scenes if n not in self.held_back])
 
     @property
     def reference_dir(self) -> Path:
@@ -168,7 +172,6 @@ def load(path: Path) -> Lesson:
               if n not in held_back or (path / "scenes" / f"{n}.toml").is_file()]
     return Lesson(id=meta["id"], title=meta["title"], order=int(meta.get("order", 99)), path=path,
                   student_files=list(meta["student_files"]), scenes=scenes,
-                  held_back=[n for n in held_back if n in scenes],
                   tolerance=dict(meta.get("tolerance", {})), points=dict(meta.get("points", {})),
                   time_limit=float(meta.get("time_limit", 20.0)),
                   memory_limit_mb=int(meta.get("memory_limit_mb", 4096)),
