@@ -243,8 +243,7 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
     reading back alone cost here. Interleaved frame by frame, ``rounds`` rounds of ``repeats``
     frames (the medians of the rounds, their spread in the JSON). Where a scene culls back
     faces (``SceneSetup.cull``), its passes with nothing culled are timed beside them.
-    ``render()``: the lesson's
-    ``render`` as the checker calls it (build, draw, read, release). pyrender draws the same
+    ``render()``: the lesson's ``render`` as the checker calls it (build, draw, read, release). pyrender draws the same
     mesh in a worker process of its own (in one process with ours it has crashed llvmpipe)."""
     import platform
     import numpy as np
@@ -307,7 +306,6 @@ def _frames_summary(rows) -> str:
 
 def write_report(out, name: str, info: dict, rows: list, lines: list[str]) -> None:
     """``<out>/<name>.json`` (info and rows) and ``<name>.md`` (the table), printed too."""
-    import json
     out = Path(out or Path("out") / "bench")
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.json").write_text(json.dumps({"info": info, "rows": rows}, indent=2))
@@ -331,7 +329,6 @@ def scaling(lesson_id: str = "phong-table", scene: str = "torus_phong_n5", repea
     triangles (the scene's shape re-tessellated to about ``triangles`` at 256²: fixed +
     µs·triangle)."""
     import copy
-    import json
     from .engine import gpu
     lesson = lessons.get(lesson_id)
     lesson.require_solution("bench --scaling")
@@ -571,7 +568,6 @@ def all_benches(out: Path, quick: bool = False, figures: bool = False) -> int:
     """``playground bench --all``: every lesson's own benchmark, in lesson order, and
     ``out/all.json`` with the machine, renderer and versions, each bench's seconds, exit code
     and files; a lesson without a bench.py is named. 0 when every one succeeded."""
-    import json
     import platform
     import numpy as np
     from .engine import gpu
