@@ -478,7 +478,8 @@ def cmd_bench(a) -> int:
                              env=shell_env(), floor_env=ONE_BLAS_THREAD, phases=a.phases)
     if a.frames:
         from .bench import frames
-        return frames(a.size, a.repeats)
+        return frames(a.size, a.repeats,
+                      lesson_ids=[lessons.get(a.lesson).id] if a.lesson else None)
     if a.shader_cost:
         from .shadercost import shader_cost
         return shader_cost(a.size, a.repeats, lesson_ids=[lessons.get(a.lesson).id] if a.lesson
@@ -656,7 +657,7 @@ def parser() -> argparse.ArgumentParser:
                         "checks (`check --timings`)")
     s.add_argument("--frames", action="store_true",
                    help="every lesson scene's frame against the floor (rasterising and readback "
-                        "alone) and pyrender, side by side")
+                        "alone) and pyrender, side by side (optionally of LESSON only)")
     s.add_argument("--shader-cost", action="store_true",
                    help="every lesson scene's frame split into floor, interpolation, shader "
                         "arithmetic and texture lookups (optionally of LESSON only)")

@@ -32,6 +32,20 @@ def test_frames_measures_every_scene_beside_the_floor(tmp_path):
     assert "scenes within 1.5× their floor" in table and "cull back faces, at " in table
 
 
+
+def test_frames_command_takes_one_lesson(monkeypatch, capsys):
+    """`playground bench --frames LESSON` times that lesson's scenes alone (as --shader-cost);
+    a lesson that does not exist is named, not timed."""
+    from playground import cli
+    asked = []
+    monkeypatch.setattr(bench, "frames", lambda size, repeats, lesson_ids=None:
+                        asked.append((size, repeats, lesson_ids)) or 0)
+    assert cli.main(["bench", "--frames", "refraction", "--size", "64"]) == 0
+    assert cli.main(["bench", "--frames"]) == 0
+    assert asked == [(64, 40, ["refraction"]), (512, 40, None)]
+    assert cli.main(["bench", "--frames", "no-such-lesson"]) != 0
+    assert "no-such-lesson" in capsys.readouterr().err and len(asked) == 2
+
 def test_scaling_fits_time_against_pixels_and_triangles(tmp_path):
     res = bench.scaling(repeats=2, sizes=(16, 32, 48), triangles=(500, 2000), out=tmp_path)
     assert json.loads((tmp_path / "scaling.json").read_text())["scene"] == res["scene"]
