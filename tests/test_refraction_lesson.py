@@ -163,12 +163,13 @@ def test_a_changed_signature_is_named_not_a_compile_error_elsewhere(tmp_path):
     assert "yours is `float fresnel(float c)`" in msg
 
 
-@pytest.mark.parametrize("name", ["sphere_exact_eta15", "slab_tilted_exact", "sphere_eta15"])
+@pytest.mark.parametrize("name", ["sphere_exact_eta15", "slab_tilted_exact", "slab_straight_exact",
+                                  "sphere_eta15"])
 def test_float64_tracer_agrees_with_the_gpu(name):
     """The benchmark's float64 truth (the same paths in numpy through the analytic environment)
     against the GPU's (through its 64² cube map): the median pixel within 2 % (measured 1.1 %,
-    0.01 %, 0.02 %) and the light within 2 % (0.6 %, 0.1 %, 1.4 %); what differs is the map's
-    blur of the sky's thin grid lines."""
+    0.01 %, 0.02 %, 0.02 %) and the light within 2 % (0.6 %, 0.1 %, 1.2 %, 1.4 %); what differs
+    is the map's blur of the sky's thin grid lines."""
     sc = LESSON.scene(name)
     ref = LESSON.module("bench").truth(sc)
     img = LESSON.module("passes").render(sc, Context(LESSON, LESSON.solution_dir, StudentRun(), []))
@@ -177,3 +178,30 @@ def test_float64_tracer_agrees_with_the_gpu(name):
     a, b = img[..., :3][cov], ref[..., :3][cov]
     assert np.median(np.abs(a - b).max(-1) / np.maximum(b.max(-1), 1e-3)) < 0.02
     assert abs(a.sum() / b.sum() - 1) < 0.02
+
+
+@pytest.mark.parametrize("name", ["slab_straight_exact", "slab_tilted_exact"])
+@pytest.mark.parametrize("depth", [1, 2, 3, 8])
+def test_slab_exits_sum_what_the_general_loop_traces(name, depth):
+    """exact_main.frag sums a slab's exits face by face and looks the environment up twice; the
+    general loop (exit_hit() at every inner meeting, which still knows the slab) looks it up at
+    every hit. The same image, to float32 rounding, at every depth."""
+    import copy
+    import dataclasses
+    from playground.engine import render as rnd
+    sc = copy.deepcopy(LESSON.scene(name))
+    sc.extra.setdefault("trace", {})["depth"] = depth
+    ctx = Context(LESSON, LESSON.solution_dir, StudentRun(), [])
+    passes, target, own = LESSON.module("passes").build(sc, ctx)
+    main = passes[0].pipeline.fragment[-1]
+    assert main.text.count("if (u_object == 1) {") == 1, "exact_main.frag's slab branch moved"
+    loop = dataclasses.replace(main, text=main.text.replace("if (u_object == 1) {", "if (false) {"))
+    general = dataclasses.replace(passes[0].pipeline,
+                                  fragment=passes[0].pipeline.fragment[:-1] + (loop,))
+    summed = rnd.run_passes((passes, target, own))
+    passes, target, own = LESSON.module("passes").build(sc, ctx)
+    traced = rnd.run_passes(([dataclasses.replace(passes[0], pipeline=general)], target, own))
+    assert np.isfinite(summed).all() and np.isfinite(traced).all()
+    assert (summed[..., 3] > 0).mean() > 0.5                        # the slab fills the view
+    rel = np.abs(summed - traced).max(-1) / np.maximum(np.abs(traced).max(-1), 1e-3)
+    assert rel.max() < 1e-4, f"depth {depth}: closed form and loop differ by {rel.max():.2e}"

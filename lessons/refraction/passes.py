@@ -64,10 +64,16 @@ def build(scene, ctx):
     if path == "exact":                     # before any GL object exists: nothing to release
         uniforms.update(_object_uniforms(scene, s),
                         u_depth=int(scene.extra.get("trace", {}).get("depth", 8)))
-    if path == "exact":
-        # kept on uniforms: folding the sphere into the tracer's arithmetic moves a few chaotic
-        # rim pixels (total internal reflection, depth 32) by 5 % against the reference
-        pipe = _pipeline(ctx, "exact_main.frag")
+        # the object and the depth are constants of the scene's program (llvmpipe would run the
+        # sphere's code and the slab's for every pixel, masked), and so are a slab's other
+        # uniforms; a sphere keeps its own as uniforms: folding the sphere into the tracer's
+        # arithmetic moves a few chaotic rim pixels (total internal reflection, depth 32) by 5 %
+        # against the reference
+        slab = uniforms["u_object"] == 1
+        fixed = {k: uniforms[k] for k in ("u_object", "u_depth") + (
+            ("u_slab_normal", "u_slab_front", "u_slab_thickness") if slab else ())}
+        pipe = _pipeline(ctx, "exact_main.frag").specialised(
+            {**(s.constants() if slab else {}), **fixed})
     else:
         pipe = _pipeline(ctx, "pixel_main.frag").specialised(
             {**s.constants(), "u_output": uniforms["u_output"]})
