@@ -301,7 +301,9 @@ def _frames_summary(rows) -> str:
     if culled:
         line += (f"; {len(culled)} scenes cull back faces, at {culled[0]:.2f}–{culled[-1]:.2f}× "
                  "the time of their frames unculled")
-    return line + "."
+    slow = [f"{r['lesson']}/{r['scene']} ({r['fps_vs_pyrender']:.1f}×)" for r in py
+            if r["fps_vs_pyrender"] < 5]
+    return line + "." + (f" Below 5× pyrender: {', '.join(slow)}." if slow else "")
 
 
 def write_report(out, name: str, info: dict, rows: list, lines: list[str]) -> None:

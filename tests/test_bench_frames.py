@@ -30,6 +30,9 @@ def test_frames_measures_every_scene_beside_the_floor(tmp_path):
     table = (tmp_path / "frames.md").read_text()
     assert all(f"| {s} |" in table for s in lesson.scenes)
     assert "scenes within 1.5× their floor" in table and "cull back faces, at " in table
+    slow = [r for r in rows if r["fps_vs_pyrender"] and r["fps_vs_pyrender"] < 5]
+    assert ("Below 5× pyrender: " in table) == bool(slow)
+    assert all(f"phong-table/{r['scene']} (" in table for r in slow)
 
 
 
