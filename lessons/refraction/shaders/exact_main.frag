@@ -18,6 +18,8 @@ in vec3 v_normal;
 out vec4 frag_color;
 
 // From a point inside along d: the distance to the surface and the outward normal there.
+// Scenes trace only the sphere with it; its slab case is the general loop's, which
+// tests/test_refraction_lesson.py runs on the slabs to hold slab_exits() to it.
 float exit_hit(vec3 p, vec3 d, out vec3 nout) {
     if (u_object == 0) {
         vec3 oc = p - u_exact_sphere.xyz;
