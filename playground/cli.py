@@ -242,7 +242,7 @@ def schema_markdown() -> str:
     for lesson in lessons.all_lessons():
         own = lesson.scene_tables()
         if own:
-            parts += ["", f"What `technique = \"{lesson.id}\"` adds (`lessons/{lesson.id}/passes.py`, "
+            parts += ["", f"What `technique = \"{lesson.id}\"` adds (`lessons/{lesson.id}/scene_format.py`, "
                       "`SCENE_TABLES`):", "", schema.describe(own, core=False)]
     return "\n".join(parts)
 
@@ -519,11 +519,32 @@ def _size(text: str) -> tuple[int, int]:
     return int(w), int(h)
 
 
-def parser() -> argparse.ArgumentParser:
+COMMANDS = ("check", "check-all", "mutants", "tolerances", "validate", "list", "render",
+            "figures", "slides", "refs", "export-student", "grade", "autograder-bundle",
+            "doctor", "watch", "bench")
+
+
+class _Unbuilt:
+    """A subcommand's parser that :func:`parser` leaves out: takes its arguments, makes none."""
+
+    def __getattr__(self, name):
+        return lambda *a, **k: self
+
+
+def parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The command line. ``only``: build that subcommand's parser alone — the one being run —
+    since argparse's parsers and arguments cost 8–14 ms for all sixteen against 1 ms for one
+    (its gettext lookups per parser and argument), a cold check's own work; ``playground -h``
+    and a misspelt command get them all."""
     from . import __version__
     p = argparse.ArgumentParser(prog="playground", description=__doc__)
     p.add_argument("--version", action="version", version=f"playground {__version__}")
-    sub = p.add_subparsers(dest="cmd", required=True)
+    subparsers = p.add_subparsers(dest="cmd", required=True)
+
+    class sub:  # noqa: N801 - stands in for the subparsers' action
+        @staticmethod
+        def add_parser(name, **kw):
+            return subparsers.add_parser(name, **kw) if only in (None, name) else _Unbuilt()
     s = sub.add_parser("check", help="check a submission folder against a lesson's references")
     s.add_argument("lesson")
     s.add_argument("submission")
@@ -680,7 +701,12 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    a = parser().parse_args(argv)
+    args = sys.argv[1:] if argv is None else list(argv)
+    # the subcommand is the first word (the program's own options take no value)
+    i = next((i for i, x in enumerate(args) if not x.startswith("-")), len(args))
+    only = args[i] if i < len(args) and args[i] in COMMANDS and not \
+        {"-h", "--help"} & set(args[:i]) else None
+    a = parser(only).parse_args(args)
     try:
         return a.fn(a)
     except BrokenPipeError:

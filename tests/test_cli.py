@@ -343,3 +343,29 @@ def test_the_program_runs_one_blas_thread_unless_told_otherwise():
     benchmark hands its timed processes is the user's environment, not these defaults."""
     assert _blas_env_seen({}) == ["1", "1", "False", "None"]
     assert _blas_env_seen({"OPENBLAS_NUM_THREADS": "4"}) == ["4", "1", "False", "4"]
+
+
+def test_a_command_builds_its_own_parser_and_help_lists_every_command(capsys):
+    """`main` builds only the parser of the subcommand it runs (the rest cost a cold check
+    8–14 ms); COMMANDS must name every subcommand, or that one would not parse."""
+    full = cli.parser()
+    choices = next(a for a in full._actions if isinstance(a, cli.argparse._SubParsersAction))
+    assert tuple(choices.choices) == cli.COMMANDS
+    for name in cli.COMMANDS:
+        one = next(a for a in cli.parser(name)._actions
+                   if isinstance(a, cli.argparse._SubParsersAction))
+        assert list(one.choices) == [name]
+        # the one built is the full one: the same arguments, with the same defaults
+        assert [x.option_strings + [x.dest, x.default] for x in one.choices[name]._actions] == \
+            [x.option_strings + [x.dest, x.default] for x in choices.choices[name]._actions]
+    for argv in (["-h"], ["-h", "check"], ["--help", "grade"]):
+        with pytest.raises(SystemExit):
+            cli.main(argv)
+        out = capsys.readouterr().out
+        assert all(name in out for name in cli.COMMANDS), argv
+    with pytest.raises(SystemExit):
+        cli.main(["check", "-h"])
+    assert "--timings" in capsys.readouterr().out
+    with pytest.raises(SystemExit):                  # a misspelt command: every choice named
+        cli.main(["chek", "phong-table", "x"])
+    assert "check-all" in capsys.readouterr().err

@@ -103,3 +103,48 @@ def test_environment_conventions_are_part_of_the_schema(tmp_path):
     bad.write_text(text.replace("[map]", '[map]\nenvironment_convention = "blender"', 1))
     with pytest.raises(SceneError, match="'mitsuba', 'playground', 'threejs'"):
         lessons.load_scene(bad)
+
+
+def test_a_lesson_scene_that_passed_is_not_validated_again_until_it_or_the_format_changes(
+        tmp_path, monkeypatch):
+    """``Lesson.scene`` remembers a text that passed (keyed by the text, the engine's schema
+    and the lesson's scene_format.py): a later load neither imports the lesson's scene format
+    nor msgspec, and gives the same scene; an edited file, or an edited format, is validated
+    again, so a mistake is still the user's error."""
+    import shutil
+    from dataclasses import replace
+    monkeypatch.setenv("PLAYGROUND_CACHE", str(tmp_path / "cache"))
+    lesson = lessons.get("phong-table")
+    copy = tmp_path / "phong-table"
+    shutil.copytree(lesson.path, copy, ignore=shutil.ignore_patterns(
+        "reference", "figures", "solution", "starter", "__pycache__"))
+    mine = replace(lesson, path=copy)
+    name = BASE.stem
+    first = mine.scene(name)
+    assert len(list((tmp_path / "cache" / "valid-scenes").glob("*.ok"))) == 1
+    code = ("import os, sys\nfrom dataclasses import replace\nfrom pathlib import Path\n"
+            "from playground.checking import lessons\n"
+            f"l = replace(lessons.get('phong-table'), path=Path({str(copy)!r}))\n"
+            f"sc = l.scene({name!r})\n"
+            "print(sorted(m for m in sys.modules if 'msgspec' in m or 'scene_format' in m), "
+            "sc.material, sc.lights)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                       env={**__import__("os").environ, "PLAYGROUND_CACHE": str(tmp_path / "cache")})
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == f"[] {first.material} {first.lights}"
+    # the same text again, from memory and without: the same scene
+    assert mine.scene(name) == first
+    # an edited file is a new text: validated, the mistake named
+    path = copy / "scenes" / f"{name}.toml"
+    path.write_text(path.read_text().replace("[material]", "[materail]"))
+    with pytest.raises(SceneError, match="unknown table"):
+        mine.scene(name)
+    # an edited format: the old text is validated again (here a key it no longer allows)
+    path.write_text(BASE.read_text())
+    fmt = copy / "scene_format.py"
+    fmt.write_text(fmt.read_text() + "\n\nclass Material(schema.Table, kw_only=True):\n"
+                   "    pass\n\n\nSCENE_TABLES = {**SCENE_TABLES, 'material': Material}\n")
+    for module in (mine.package, mine.package + ".scene_format"):   # the copy's, loaded anew
+        monkeypatch.delitem(sys.modules, module, raising=False)
+    with pytest.raises(SceneError, match="has no key"):
+        mine.scene(name)

@@ -6,14 +6,12 @@ from __future__ import annotations
 import copy
 import functools
 from pathlib import Path
-from typing import Annotated, Literal
 
 import numpy as np
 
 from playground.checking.submission import StudentError
 from playground.engine import camera as cam
 from playground.engine import render as rnd
-from playground.engine import schema
 from playground.engine.passes import (Blend, CubeTexture, Pass, Pipeline, Sampler, Source, Target,
                                       Texture, kept, run)
 
@@ -241,30 +239,3 @@ def context_with(scene, m=None, submission=None):
 def render_with(scene, m=None, submission=None) -> np.ndarray:
     """Render a scene through :func:`context_with`."""
     return render(scene, context_with(scene, m, submission))
-
-
-# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
-class MapView(schema.Table, kw_only=True):
-    eye: schema.Vec3
-    target: schema.Vec3 = (0.0, 0.0, 0.0)
-
-
-class Map(schema.Table, kw_only=True):
-    kind: Literal["sphere", "cube", "paraboloid"] = "paraboloid"
-    res: Annotated[int, schema.Meta(ge=4, le=4096, description="texels per side")] = 64
-    samples: Annotated[int, schema.Meta(ge=1, le=16, description="sub-samples per axis")] = 2
-    precision: Literal["float32", "float16", "uint8"] = "float32"
-    seamless: Annotated[bool, schema.Meta(description="cube maps")] = True
-    environment: Annotated[str, schema.Meta(description='"default" or a lat-long file')] = \
-        "default"
-    environment_convention: Annotated[
-        Literal["playground", "mitsuba", "threejs"],
-        schema.Meta(description="the renderer the lat-long file was made for")] = "playground"
-    view: Annotated[MapView | None, schema.Meta(description="a sphere map's view")] = None
-
-
-class Render(schema.Render, kw_only=True):
-    path: Literal["pixel", "vertex"] = "pixel"
-
-
-SCENE_TABLES = {"render": Render, "map": Map}

@@ -5,13 +5,11 @@ from __future__ import annotations
 
 import copy
 from pathlib import Path
-from typing import Annotated, Literal
 
 import numpy as np
 
 from playground.checking.submission import StudentError, render_view
 from playground.engine import render as rnd
-from playground.engine import schema
 from playground.engine.passes import (Blend, CubeTexture, Pass, Pipeline, Sampler, Source, Target,
                                       Texture, run)
 
@@ -179,30 +177,3 @@ def probe_shade(ctx, n, v, table, diffuse, variant) -> np.ndarray:
     finally:
         for t in (target, tt, *(t for t, _ in texs.values())):
             t.release()
-
-
-# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
-Positive3 = Annotated[tuple[schema.PositiveFloat, schema.PositiveFloat, schema.PositiveFloat],
-                      schema.Meta(description="per RGB channel")]
-
-
-class Material(schema.Table, kw_only=True):
-    kind: Literal["dielectric", "conductor"] = "dielectric"
-    eta: Annotated[float, schema.Meta(gt=0, description="dielectric: index of refraction")] = 1.5
-    n: Annotated[Positive3, schema.Meta(description="conductor: real part of the index")] = \
-        (1.0, 1.0, 1.0)
-    k: Annotated[tuple[schema.NonNegative, schema.NonNegative, schema.NonNegative],
-                 schema.Meta(description="conductor: extinction coefficient")] = (0.0, 0.0, 0.0)
-    diffuse: schema.Colour = (0.0, 0.0, 0.0)
-    variant: Annotated[Literal["add", "blend"], schema.Meta(
-        description="add: L = F·Lm + Ld; blend: L = F·Lm + (1 - F)·Ld")] = "add"
-
-
-class Render(schema.Render, kw_only=True):
-    path: Literal["pixel", "fixed"] = "pixel"
-    environment: Annotated[Literal["sky", "white"], schema.Meta(
-        description="sky: the lesson's environment; white: radiance 1 everywhere (the white "
-                    "furnace: with diffuse 0 the image is F itself)")] = "sky"
-
-
-SCENE_TABLES = {"material": Material, "render": Render}

@@ -5,15 +5,12 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
-from typing import Annotated, Literal
 
-import msgspec
 import numpy as np
 
 from playground.checking.submission import render_view
 from playground.engine import cache, gpu
 from playground.engine import render as rnd
-from playground.engine import schema
 from playground.engine.passes import CubeTexture, Pass, Pipeline, Sampler, Source, Target, \
     Texture, TextureArray, kept, run
 
@@ -28,6 +25,11 @@ SIGNATURES = {"phong_lobe": ("float", "float c, float n"),
               "sample_lobe": ("vec3", "vec2 u, float n"),
               "sample_lod": ("float", "float pdf, int count, float texel_omega"),
               "prefilter": ("vec3", "vec3 r, float n"), "shade": ("vec3", "vec3 n, vec3 v")}
+# the defaults of the scene keys [material] and [prefilter] (scene_format.py declares the keys
+# with these values; a render reads them from here, without the schema's msgspec)
+MATERIAL = {"reflect_exponent": 50.0, "transmit_exponent": 50.0, "eta": 1.5, "transmissive": False,
+            "thin": False, "albedo": (0.0, 0.0, 0.0)}
+PREFILTER = {"kind": "paraboloid", "res": 64, "samples": 64}
 KIND_ID = {"paraboloid": 0, "cube": 1}
 IMAGES = {"paraboloid": 2, "cube": 6}
 
@@ -154,7 +156,7 @@ def _unused_bindings(textures) -> dict:
 def lobes(scene) -> dict:
     """The maps a scene samples, name -> exponent: glossy reflection always, transmission for
     glass, the diffuse map (exponent 1) for an opaque object with an albedo."""
-    m = {**msgspec.structs.asdict(Material()), **scene.material}
+    m = {**MATERIAL, **scene.material}
     used = {"reflection": m["reflect_exponent"]}
     if m["transmissive"]:
         used["transmission"] = m["transmit_exponent"]
@@ -167,8 +169,8 @@ def build(scene, ctx):
     """The passes of one scene: its maps prefiltered (the student's prefilter(), only the lobes
     the scene uses), then the shading pass; (passes, target, resources to release)."""
     s = rnd.setup(scene)
-    m = {**msgspec.structs.asdict(Material()), **scene.material}
-    p = {**msgspec.structs.asdict(Prefilter()), **scene.extra.get("prefilter", {})}
+    m = {**MATERIAL, **scene.material}
+    p = {**PREFILTER, **scene.extra.get("prefilter", {})}
     maps = {name: prefiltered(ctx, n, p["kind"], DIFFUSE_RES if name == "diffuse" else p["res"],
                               p["samples"]) for name, n in lobes(scene).items()}
     # the table and the maps' textures are kept while their arrays are (a re-render draws)
@@ -244,28 +246,3 @@ def probe(ctx, which: int, a, b, uniforms=None) -> np.ndarray:
     finally:
         for t in (target, *own):
             t.release()
-
-
-# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
-class Material(schema.Table, kw_only=True):
-    reflect_exponent: Annotated[float, schema.Meta(ge=0, description="the glossy reflection's Phong exponent")] = 50.0
-    transmit_exponent: Annotated[float, schema.Meta(ge=0, description="the glossy transmission's Phong exponent")] = 50.0
-    eta: Annotated[float, schema.Meta(gt=1, description="n_far / n_near of the dielectric")] = 1.5
-    transmissive: Annotated[bool, schema.Meta(description="glass: glossy transmission below the reflection")] = False
-    thin: Annotated[bool, schema.Meta(description="a thin plate: the transmission looks straight on, along -v")] = False
-    albedo: Annotated[tuple[float, float, float], schema.Meta(description="an opaque object's diffuse albedo under its glossy coat")] = (0.0, 0.0, 0.0)
-
-
-class Prefilter(schema.Table, kw_only=True):
-    kind: Literal["paraboloid", "cube"] = "paraboloid"
-    res: Annotated[int, schema.Meta(ge=4, le=512, description="texels per map image side")] = 64
-    samples: Annotated[int, schema.Meta(ge=1, le=4096, description="prefilter(): lobe samples per texel")] = 64
-
-
-class Render(schema.Render, kw_only=True):
-    output: Annotated[Literal["shade", "reflection", "below", "fresnel", "per-pixel"], schema.Meta(
-        description="the shading, a debug view (the lesson's VIEWS), or per-pixel: prefilter() "
-                    "called per pixel at render time instead of the maps (the bench)")] = "shade"
-
-
-SCENE_TABLES = {"material": Material, "prefilter": Prefilter, "render": Render}

@@ -3,13 +3,11 @@ per-vertex path (the student's texture coordinates through GL's fixed stages).""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
 
 import numpy as np
 
 from playground.checking.submission import StudentError
 from playground.engine import render as rnd
-from playground.engine import schema
 from playground.engine.passes import Pass, Pipeline, Sampler, Source, Target, Texture, run
 
 from .calls import table_key, table_size
@@ -114,19 +112,3 @@ def probe_shade(ctx, n, l, v, table, material, exponent, models) -> dict:
         for tex, _ in texs.values():
             tex.release()
     return results
-
-
-# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
-class Material(schema.Table, kw_only=True):
-    model: Literal["phong", "blinn"] = "phong"
-    exponent: Annotated[float, schema.Meta(gt=0, description="the lobe cos^n")]
-    ambient: schema.Colour = (0.0, 0.0, 0.0)
-    diffuse: schema.Colour
-    specular: schema.Colour
-
-
-class Render(schema.Render, kw_only=True):
-    path: Literal["pixel", "vertex"] = "pixel"
-
-
-SCENE_TABLES = {"material": Material, "render": Render}

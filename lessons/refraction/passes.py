@@ -4,13 +4,11 @@ refract_dir() and fresnel()), and the GPU probes of the student's three function
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
 
 import numpy as np
 
 from playground.checking.submission import StudentError, render_view
 from playground.engine import render as rnd
-from playground.engine import schema
 from playground.engine.passes import CubeTexture, Pass, Pipeline, Sampler, Source, Target, \
     Texture, run
 
@@ -117,22 +115,3 @@ def probe(ctx, which: int, v, n, eta) -> np.ndarray:
     finally:
         for t in (target, *texs.values()):
             t.release()
-
-
-# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
-class Material(schema.Table, kw_only=True):
-    eta: Annotated[float, schema.Meta(gt=0, description="n_far / n_near")] = 1.5
-
-
-class Render(schema.Render, kw_only=True):
-    path: Literal["pixel", "exact"] = "pixel"
-    output: Annotated[Literal["shade", "refract", "fresnel"], schema.Meta(
-        description="pixel path: the shading, or a debug view (the lesson's VIEWS)")] = "shade"
-
-
-class Trace(schema.Table, kw_only=True):
-    depth: Annotated[int, schema.Meta(ge=1, le=64, description="how often a path meets the surface from inside")] = 8
-    thickness: Annotated[float, schema.Meta(gt=0, description="a slab's (quad's) thickness")] = 0.3
-
-
-SCENE_TABLES = {"material": Material, "render": Render, "trace": Trace}

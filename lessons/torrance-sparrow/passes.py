@@ -4,12 +4,10 @@ modern per-pixel path (the student's ts.frag), and the GPU probe of the student'
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal, Union
 
 import numpy as np
 
 from playground.engine import render as rnd
-from playground.engine import schema
 from playground.engine.camera import normalize
 from playground.checking.submission import StudentError
 from playground.engine.passes import (ADD, DOUBLE, MULTIPLY, Pass, Pipeline, Sampler, Source,
@@ -206,28 +204,3 @@ def probe_shade(ctx, n, l, v, t1, t2, material, m, eta) -> np.ndarray:
     finally:
         for t in [target, tex1, tex2] + [x for x, _ in texs.values()]:
             t.release()
-
-
-# ---- the scene keys this lesson reads (validated with the scene file, see the README) ---------
-class Material(schema.Table, kw_only=True):
-    roughness: Annotated[float, schema.Meta(gt=0, le=1, description="Beckmann m")]
-    eta: Annotated[float, schema.Meta(gt=0, description="refractive index for F")] = 1.5
-    ambient: schema.Colour = (0.0, 0.0, 0.0)
-    diffuse: schema.Colour
-    specular: schema.Colour = (1.0, 1.0, 1.0)
-
-
-class Render(schema.Render, kw_only=True):
-    path: Literal["pixel", "multitexture", "two_pass", "two_pass_diffuse"] = "pixel"
-
-
-class Tables(schema.TableSpec, kw_only=True):
-    error: Union[Annotated[float, schema.Meta(
-        gt=0, lt=1, description="sizes the tables for the roughness instead of size: the "
-        "largest error of D looked up in T1, relative to its peak (the size its closed form "
-        "gives, rounded up to a power of two)")], None] = None
-    scale: Annotated[bool, schema.Meta(description="8-bit tables scaled to their maximum")] = False
-    collapse: Annotated[bool, schema.Meta(description="T1 as one row where cos θ is constant")] = True
-
-
-SCENE_TABLES = {"material": Material, "render": Render, "table": Tables}

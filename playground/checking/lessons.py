@@ -27,6 +27,8 @@ ROLES = {
              "with which inputs (the probes); imports no truth",
     "truth": "the float64 truth and the modelled mistakes; no GL",
     "passes": "what the GL does: the passes of one scene",
+    "scene_format": "optional: the scene tables and keys the lesson reads, as schema types "
+                    "(SCENE_TABLES); loaded only where a scene file is validated",
     "checks": "the checks on what the student built",
     "bench": "optional: the lesson's benchmark",
     "figures": "optional: composite figures for the lesson text and the slides",
@@ -83,16 +85,36 @@ class Lesson:
 
     def scene(self, name: str, validate: bool = True) -> scene_mod.Scene:
         """Scene ``name`` of the lesson, validated against its schema; ``validate=False`` skips
-        that (it imports the lesson's passes.py, i.e. the GL stack) for a caller that only
-        hands the scene on and whose check validates it anyway (the student's child, started
-        before anything heavy is imported)."""
+        that for a caller that only hands the scene on and whose check validates it anyway (the
+        student's child, started before anything heavy is imported).
+
+        A text that passed is remembered (:func:`playground.engine.cache.mark`), keyed by the
+        file's text, the engine's schema and the lesson's scene_format.py, and is not validated
+        again: the schema's msgspec and its first validations are 20–25 ms of a cold check.
+        An edited scene file, or an edited schema, is a new key."""
         path = self.path / "scenes" / f"{name}.toml"
-        return scene_mod.load(path, self.scene_tables() if validate else None)
+        if not validate:
+            return scene_mod.load(path, None)
+        from ..engine import cache
+        data, text = scene_mod.load_raw(path)
+        key = {"scene": text, "format": self._format_digest()}
+        if cache.marked("valid-scenes", key):
+            return scene_mod.from_dict(data, path.stem, path, None, text)
+        scene = scene_mod.from_dict(data, path.stem, path, self.scene_tables(), text)
+        cache.mark("valid-scenes", key)
+        return scene
+
+    def _format_digest(self) -> str:
+        """A digest of the code that decides whether a scene file of this lesson is valid."""
+        h = hashlib.sha256()
+        for p in (Path(scene_mod.__file__).with_name("schema.py"), self.path / "scene_format.py"):
+            h.update(p.read_bytes() if p.is_file() else b"<none>")
+        return h.hexdigest()
 
     def scene_tables(self) -> dict:
         """The scene tables and keys this lesson adds to the schema (``SCENE_TABLES`` in its
-        passes.py; see :mod:`playground.engine.schema`)."""
-        mod = self.module("passes")
+        scene_format.py; see :mod:`playground.engine.schema`)."""
+        mod = self.module("scene_format")
         return dict(getattr(mod, "SCENE_TABLES", {})) if mod else {}
 
     def tolerance_for(self, scene_name: str) -> dict:

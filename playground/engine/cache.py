@@ -61,8 +61,26 @@ def _store(path: Path, value: np.ndarray) -> None:
         pass                       # a read-only folder: the value is still returned
 
 
-def _prune(namespace: Path) -> None:
-    files = sorted(namespace.glob("*.npy"), key=lambda p: p.stat().st_mtime_ns)
+def marked(namespace: str, key: dict) -> bool:
+    """Whether :func:`mark` was called for ``key``: a yes/no answer kept on disk (a scene file
+    that passed its schema, see :meth:`playground.checking.lessons.Lesson.scene`)."""
+    return (folder() / namespace / f"{digest(key)}.ok").is_file()
+
+
+def mark(namespace: str, key: dict) -> None:
+    """Remember ``key`` as an empty file (nothing where the folder cannot be written)."""
+    path = folder() / namespace / f"{digest(key)}.ok"
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+        os.chmod(path, 0o644)
+        _prune(path.parent, "*.ok")
+    except OSError:
+        pass
+
+
+def _prune(namespace: Path, pattern: str = "*.npy") -> None:
+    files = sorted(namespace.glob(pattern), key=lambda p: p.stat().st_mtime_ns)
     for old in files[:-ON_DISK] if len(files) > ON_DISK else []:
         old.unlink(missing_ok=True)
 
