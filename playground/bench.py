@@ -243,8 +243,8 @@ def frames(size: int = 512, repeats: int = 40, rounds: int = 3, out: Path | None
     reading back alone cost here. Interleaved frame by frame, ``rounds`` rounds of ``repeats``
     frames (the medians of the rounds, their spread in the JSON). Where a scene culls back
     faces (``SceneSetup.cull``), its passes with nothing culled are timed beside them.
-    ``render()``: the lesson's ``render`` as the checker calls it (build, draw, read, release). pyrender draws the same
-    mesh in a worker process of its own (in one process with ours it has crashed llvmpipe)."""
+    ``render()``: the lesson's ``render`` as the checker calls it (build, draw, read, release).
+    pyrender draws the same mesh in a worker process of its own (in one process with ours it has crashed llvmpipe)."""
     import platform
     import numpy as np
     from .engine import gpu

@@ -242,8 +242,9 @@ def schema_markdown() -> str:
     for lesson in lessons.all_lessons():
         own = lesson.scene_tables()
         if own:
-            parts += ["", f"What `technique = \"{lesson.id}\"` adds (`lessons/{lesson.id}/scene_format.py`, "
-                      "`SCENE_TABLES`):", "", schema.describe(own, core=False)]
+            parts += ["", f"What `technique = \"{lesson.id}\"` adds "
+                      f"(`lessons/{lesson.id}/scene_format.py`, `SCENE_TABLES`):", "",
+                      schema.describe(own, core=False)]
     return "\n".join(parts)
 
 
@@ -539,13 +540,11 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
     from . import __version__
     p = argparse.ArgumentParser(prog="playground", description=__doc__)
     p.add_argument("--version", action="version", version=f"playground {__version__}")
-    subparsers = p.add_subparsers(dest="cmd", required=True)
+    sub = p.add_subparsers(dest="cmd", required=True)
 
-    class sub:  # noqa: N801 - stands in for the subparsers' action
-        @staticmethod
-        def add_parser(name, **kw):
-            return subparsers.add_parser(name, **kw) if only in (None, name) else _Unbuilt()
-    s = sub.add_parser("check", help="check a submission folder against a lesson's references")
+    def add(name, **kw):
+        return sub.add_parser(name, **kw) if only in (None, name) else _Unbuilt()
+    s = add("check", help="check a submission folder against a lesson's references")
     s.add_argument("lesson")
     s.add_argument("submission")
     s.add_argument("-o", "--output", help="folder for the pictures (default out/check/LESSON)")
@@ -560,29 +559,29 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
                         "inputs (" + ", ".join(_VIEW_NAMES) + ") or the lesson's own, made "
                         "with your code (the lesson's README lists them)")
     s.set_defaults(fn=cmd_check)
-    s = sub.add_parser("check-all", help="render and check every lesson's reference solution")
+    s = add("check-all", help="render and check every lesson's reference solution")
     s.set_defaults(fn=cmd_check_all)
-    s = sub.add_parser("mutants", help="run a lesson's solution, starter and wrong and correct "
+    s = add("mutants", help="run a lesson's solution, starter and wrong and correct "
                        "submissions through the checker: caught/passed per submission and check")
     s.add_argument("lesson")
     s.add_argument("--submissions", help="folder of submissions (default "
                    "tests/submissions/LESSON; its CORRECT file names the correct ones)")
     s.add_argument("--json", action="store_true", help="print the result as JSON")
     s.set_defaults(fn=cmd_mutants)
-    s = sub.add_parser("tolerances", help="measure the energy figures of the solution shifted by "
+    s = add("tolerances", help="measure the energy figures of the solution shifted by "
                        "half a pixel, and the energy tolerances they call for")
     s.add_argument("lesson", nargs="?")
     s.add_argument("--json", action="store_true")
     s.add_argument("--write", action="store_true", help="write the tolerances the rule gives "
                    "into the lesson's lesson.toml ([tolerance] table)")
     s.set_defaults(fn=cmd_tolerances)
-    s = sub.add_parser("validate", help="check scene files against the schema, without rendering")
+    s = add("validate", help="check scene files against the schema, without rendering")
     s.add_argument("scenes", nargs="*")
     s.add_argument("--schema", action="store_true", help="print the scene format (Markdown)")
     s.set_defaults(fn=cmd_validate)
-    s = sub.add_parser("list", help="list the lessons")
+    s = add("list", help="list the lessons")
     s.set_defaults(fn=cmd_list)
-    s = sub.add_parser("render", help="render any scene file to EXR, HDR or PNG")
+    s = add("render", help="render any scene file to EXR, HDR or PNG")
     s.add_argument("scene")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--submission", help="render with these files instead of the lesson's solution")
@@ -605,10 +604,10 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
                         "row layout (default: this project's, -z at the centre)")
     s.add_argument("--term", action="store_true")
     s.set_defaults(fn=cmd_render)
-    s = sub.add_parser("figures", help="re-render the lesson text's figures")
+    s = add("figures", help="re-render the lesson text's figures")
     s.add_argument("lesson", nargs="?")
     s.set_defaults(fn=cmd_figures)
-    s = sub.add_parser("slides", help="the lecture deck from slides/deck.toml: PDF, PPTX, figures")
+    s = add("slides", help="the lecture deck from slides/deck.toml: PDF, PPTX, figures")
     s.add_argument("-o", "--output", help="folder (default out/slides)")
     s.add_argument("--only", metavar="NAME", help="rebuild this slide's figure only")
     s.add_argument("--lang", choices=("en", "de"), default="en",
@@ -616,16 +615,16 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
     s.add_argument("--px", type=int, default=384, help="rendered scenes' width in pixels")
     s.add_argument("--deck", help="another deck file (default slides/deck.toml)")
     s.set_defaults(fn=cmd_slides)
-    s = sub.add_parser("refs", help="re-render reference images from the solutions")
+    s = add("refs", help="re-render reference images from the solutions")
     s.add_argument("lesson", nargs="?")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--only-missing", action="store_true")
     g.add_argument("--only-failed", action="store_true")
     s.set_defaults(fn=cmd_refs)
-    s = sub.add_parser("export-student", help="write a student pack: the project without solutions")
+    s = add("export-student", help="write a student pack: the project without solutions")
     s.add_argument("dir")
     s.set_defaults(fn=cmd_export)
-    s = sub.add_parser("grade", help="grade a class: one folder per student, one per lesson inside")
+    s = add("grade", help="grade a class: one folder per student, one per lesson inside")
     s.add_argument("submissions")
     s.add_argument("-o", "--output", required=True, help="results folder")
     s.add_argument("--lessons", nargs="+", help="only these lessons (default: all)")
@@ -640,13 +639,13 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
                    help="grade without bubblewrap (student code then runs with your rights: "
                         "the results have no integrity, and say so)")
     s.set_defaults(fn=cmd_grade)
-    s = sub.add_parser("autograder-bundle", help="write a Gradescope autograder zip")
+    s = add("autograder-bundle", help="write a Gradescope autograder zip")
     s.add_argument("-o", "--output", required=True)
     s.add_argument("--lessons", nargs="+", help="only these lessons (default: all)")
     s.set_defaults(fn=cmd_bundle)
-    s = sub.add_parser("doctor", help="say whether and how this machine can render")
+    s = add("doctor", help="say whether and how this machine can render")
     s.set_defaults(fn=cmd_doctor)
-    s = sub.add_parser("watch", help="check a submission again whenever one of its files is saved")
+    s = add("watch", help="check a submission again whenever one of its files is saved")
     s.add_argument("lesson")
     s.add_argument("submission")
     s.add_argument("-o", "--output", help="pictures (default out/watch/LESSON)")
@@ -661,7 +660,7 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
                         "(<scene>.set.png; the verdict is the unchanged scenes'); repeatable; "
                         "checked by the scene schema")
     s.set_defaults(fn=cmd_watch)
-    s = sub.add_parser("bench", help="benchmarks (see the README for the figures)")
+    s = add("bench", help="benchmarks (see the README for the figures)")
     s.add_argument("lesson", nargs="?", help="run the lesson's own benchmark (its bench.py)")
     s.add_argument("--check-latency", action="store_true",
                    help="median wall time of a cold `playground check LESSON` process "

@@ -32,8 +32,8 @@ def _preview(v) -> dict:
 def watch(lesson, folder: Path, out_dir: Path, print_verdict, term: bool = False,
           max_runs: int | None = None, show=print, after=None) -> int:
     """Check ``folder`` now and after every change, each verdict printed by ``print_verdict(v,
-    out_dir, lesson)`` (the CLI's), then ``after(v)`` if given (a lesson view made with the new code);
-    ``max_runs`` stops after that many checks (for tests and scripts). Returns 0 when the last
+    out_dir, lesson)`` (the CLI's), then ``after(v)`` if given (a lesson view made with the new
+    code); ``max_runs`` stops after that many checks (for tests and scripts). Returns 0 when the last
     check passed, 1 when it failed; Ctrl-C stops it quietly."""
     import watchfiles
     from .checking import sandbox

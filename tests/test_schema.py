@@ -3,6 +3,7 @@ user makes in a scene file is an error in the user's terms — file, line, key, 
 never a bug report or a silent default."""
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -129,7 +130,7 @@ def test_a_lesson_scene_that_passed_is_not_validated_again_until_it_or_the_forma
             "print(sorted(m for m in sys.modules if 'msgspec' in m or 'scene_format' in m), "
             "sc.material, sc.lights)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
-                       env={**__import__("os").environ, "PLAYGROUND_CACHE": str(tmp_path / "cache")})
+                       env={**os.environ, "PLAYGROUND_CACHE": str(tmp_path / "cache")})
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == f"[] {first.material} {first.lights}"
     # the same text again, from memory and without: the same scene
