@@ -666,7 +666,7 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
         # so that the per-student rate can leave it out
         from .grading.grade import warm_shader_cache
         t = time.perf_counter()
-        warm_shader_cache(chosen, Path(tempfile.mkdtemp(dir=tmp)))
+        warm_shader_cache(chosen, Path(tempfile.mkdtemp(dir=tmp)), jobs)
         warm = time.perf_counter() - t
         t = time.perf_counter()
         verdicts = grade(root, Path(tmp) / "results", jobs=jobs)

@@ -94,6 +94,49 @@ def test_grade_children_start_from_a_private_copy_of_a_warm_shader_cache(tmp_pat
         sorted(p.relative_to(seed) for p in seed.rglob("*"))
 
 
+def test_the_warm_up_checks_lessons_side_by_side_each_lessons_solution_before_its_starter(
+        tmp_path, monkeypatch):
+    """With jobs = 2, two lessons are warmed at a time (the warm-up had been most of a small
+    class's grading time), each lesson's solution checked before its starter (whose mistake
+    models read the truth the solution's check made), every check into the one cache folder;
+    and a check that cannot run fails the whole warm-up, as one alone did."""
+    import subprocess
+    import threading
+    import time
+    from playground.grading import grade as grade_mod
+    chosen = lessons.all_lessons()[:4]
+    log, running, most, lock = [], [0], [0], threading.Lock()
+
+    def fake_run(argv, env, **kwargs):
+        with lock:
+            running[0] += 1
+            most[0] = max(most[0], running[0])
+            log.append((argv[4], Path(argv[5]).name, env["MESA_SHADER_CACHE_DIR"]))
+        time.sleep(0.05)
+        (Path(env["MESA_SHADER_CACHE_DIR"]) / f"{argv[4]}-{Path(argv[5]).name}").touch()
+        with lock:
+            running[0] -= 1
+        return subprocess.CompletedProcess(argv, 0)
+    monkeypatch.setattr(grade_mod.subprocess, "run", fake_run)
+    (tmp_path / "seed").mkdir()
+    assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=2) == tmp_path / "seed"
+    assert most[0] == 2 and {f for _, _, f in log} == {str(tmp_path / "seed")}
+    for lesson in chosen:
+        mine = [source for lid, source, _ in log if lid == lesson.id]
+        assert mine == ["solution", "starter"]
+    log.clear()
+    assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=1) is not None
+    assert most[0] == 2 and [lid for lid, _, _ in log] == \
+        [lesson.id for lesson in chosen for _ in range(2)]           # one at a time, in order
+
+    def timing_out(argv, env, **kwargs):
+        if argv[4] == chosen[2].id:
+            raise subprocess.TimeoutExpired(argv, 300)
+        return fake_run(argv, env, **kwargs)
+    monkeypatch.setattr(grade_mod.subprocess, "run", timing_out)
+    assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=2) is None
+
+
 def test_flip_is_added_to_graded_pictures_only_when_asked(tmp_path):
     """FLIP informs and never decides, and it is the largest cost of a wrong submission's check:
     the grader leaves it out unless `--flip` asks; the verdicts are the same either way."""

@@ -10,6 +10,7 @@ submission is graded with the same grade child and check code as ``playground gr
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -74,7 +75,7 @@ def warm(root: Path) -> int:
     from .grade import warm_shader_cache
     folder = Path(root) / WARM_CACHE
     folder.mkdir(parents=True, exist_ok=True)
-    return 0 if warm_shader_cache(lessons.all_lessons(), folder) else 1
+    return 0 if warm_shader_cache(lessons.all_lessons(), folder, os.cpu_count() or 1) else 1
 
 
 def run(root: Path) -> int:

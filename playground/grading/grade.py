@@ -134,17 +134,22 @@ def _lesson_binds(lessons_root: Path) -> list[Path]:
             for p in sorted(lesson.iterdir()) if p.name not in ("solution", "__pycache__")]
 
 
-def warm_shader_cache(lessons: list, folder: Path) -> Path | None:
+def warm_shader_cache(lessons: list, folder: Path, jobs: int = 1) -> Path | None:
     """A Mesa shader cache with every pipeline of these lessons compiled: each lesson's
     solution (trusted code; the starter where there is none, e.g. in a student pack) checked
     once, in a process of its own, with the cache in ``folder``; the starter too, which fills the
     truth cache (:mod:`playground.engine.cache`: the glossy lesson's brute-force maps and
     mistake models, seconds each) that every grade child then reads. Every grade child starts
     from a private copy of the shader cache — about a sixth less CPU per student (measured with students' own GLSL
-    text, README "Speed"), with no channel from one student to the next. None if it failed."""
+    text, README "Speed"), with no channel from one student to the next. None if it failed.
+
+    ``jobs`` lessons are warmed at a time (the grader's ``--jobs``), each lesson's two checks
+    one after the other, so that its starter finds the truth its solution's check made. Mesa's
+    cache takes the processes' writes side by side, and the truth cache's writes are atomic."""
     env = dict(os.environ, MESA_SHADER_CACHE_DIR=str(folder), PLAYGROUND_CACHE=str(cache.folder()))
     env.pop("MESA_SHADER_CACHE_DISABLE", None)
-    for lesson in lessons:
+
+    def warm(lesson) -> bool:
         # the starter too: it fails every check, so the mistake models a failing student's
         # hints compare with are made once here and kept in the truth cache (cache.folder())
         sources = [p for p in (lesson.solution_dir, lesson.path / "starter") if p.is_dir()]
@@ -155,7 +160,12 @@ def warm_shader_cache(lessons: list, folder: Path) -> Path | None:
                                env=sandbox.child_env(**env), timeout=300,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             except (OSError, subprocess.TimeoutExpired):
-                return None
+                return False
+        return True
+
+    with ThreadPoolExecutor(max(1, min(jobs, len(lessons)))) as pool:
+        if not all(list(pool.map(warm, lessons))):
+            return None
     return folder if folder.is_dir() and any(folder.iterdir()) else None
 
 
@@ -379,7 +389,7 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
     staging = Path(tempfile.mkdtemp(prefix="playground-results-", dir=results.parent))
     seed_dir = Path(tempfile.mkdtemp(prefix="playground-shaders-"))
     os.chmod(seed_dir, 0o755)
-    seed = warm_shader_cache(chosen, seed_dir) if len(students) > 1 else None
+    seed = warm_shader_cache(chosen, seed_dir, jobs) if len(students) > 1 else None
     tick = _progress(len(students))
 
     def one(student):
