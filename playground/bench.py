@@ -662,15 +662,17 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
                     with open(dest / (py[0] if py else lesson.student_files[0]), "a") as f:
                         f.write(list(HOSTILE.values())[i % len(HOSTILE)] if py else
                                 "\n#error hostile\n")
-        # the one-time warm-up grade() starts with (shader and truth caches), timed on its own
-        # so that the per-student rate can leave it out
+        # the truth cache filled first, as by an earlier grading (the mistake models of glossy
+        # are seconds each), timed on its own; grade()'s warm-up is timed by grade() itself
         from .grading.grade import warm_shader_cache
         t = time.perf_counter()
         warm_shader_cache(chosen, Path(tempfile.mkdtemp(dir=tmp)), jobs)
-        warm = time.perf_counter() - t
+        first = time.perf_counter() - t
+        timings: dict = {}
         t = time.perf_counter()
-        verdicts = grade(root, Path(tmp) / "results", jobs=jobs)
+        verdicts = grade(root, Path(tmp) / "results", jobs=jobs, timings=timings)
         wall = time.perf_counter() - t
+        warm = timings["warm_up_s"]
     checks = sum(len(v["checks"]) for v in verdicts)
     rate = students / wall
     cost = sandbox_cost()
@@ -682,10 +684,11 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
           f"{1000 * wall * jobs / len(verdicts):.0f} ms per lesson check per core; "
           f"target >= 1 per second per core: {'met' if rate / jobs >= 1 else 'NOT met'}")
     net = students / max(wall - warm, 1e-9)
-    print(f"of which the one-time warm-up (each lesson's solution and starter checked once, for "
-          f"the shader and truth caches): {warm:.1f} s; without it {net:.2f} full submissions/s "
-          f"({net / jobs:.2f} per core), {1000 * (wall - warm) * jobs / len(verdicts):.0f} ms per "
-          "lesson check per core")
+    print(f"of which the one-time warm-up (each lesson's solution checked once for the shader "
+          f"cache, and each starter whose truth the cache lacks): {warm:.1f} s (the bench's own "
+          f"before it, filling the truth cache where it lacked something: {first:.1f} s); without "
+          f"it {net:.2f} full submissions/s ({net / jobs:.2f} per core), "
+          f"{1000 * (wall - warm) * jobs / len(verdicts):.0f} ms per lesson check per core")
     r = subprocess.run([sys.executable, "-c", "from playground import bench; "
                         "bench._warm_process_check()"], capture_output=True, text=True,
                        env=_child_env())

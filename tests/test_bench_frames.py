@@ -1,6 +1,7 @@
 """`playground bench --frames` measures what it says (its figures are not asserted: no timed
 tests): every scene of a lesson, ours beside the floor and pyrender, finite, in JSON and Markdown."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -90,6 +91,10 @@ def test_grade_throughput_runs_a_small_class(capsys):
     assert bench.grade_throughput(students=4, jobs=1) == 0
     out = capsys.readouterr().out
     assert "graded 4 students ×" in out and "per lesson check per core" in out
+    # grade()'s own warm-up, as grade() timed it, beside the bench's before it
+    warm, first = map(float, re.search(r"warm-up \(.*?\): (\d+\.\d) s \(the bench's own "
+                                       r"before it.*?: (\d+\.\d) s\)", out).groups())
+    assert 0 < warm and 0 < first
 
 
 def test_bench_all_quick_runs_every_lessons_bench(tmp_path):

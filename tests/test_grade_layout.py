@@ -11,6 +11,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from playground.checking import lessons
 from playground.grading.grade import layout
 from lesson_helpers import full_marks
@@ -94,40 +96,71 @@ def test_grade_children_start_from_a_private_copy_of_a_warm_shader_cache(tmp_pat
         sorted(p.relative_to(seed) for p in seed.rglob("*"))
 
 
-def test_the_warm_up_checks_lessons_side_by_side_each_lessons_solution_before_its_starter(
-        tmp_path, monkeypatch):
+def test_the_warm_up_checks_lessons_side_by_side_and_a_starter_once_per_code(tmp_path,
+                                                                             monkeypatch):
     """With jobs = 2, two lessons are warmed at a time (the warm-up had been most of a small
     class's grading time), each lesson's solution checked before its starter (whose mistake
-    models read the truth the solution's check made), every check into the one cache folder;
-    and a check that cannot run fails the whole warm-up, as one alone did."""
+    models read the truth the solution's check made), every check into the one cache folder. A
+    starter checked before with this truth cache and this code is not checked again, but is
+    after its lesson's code changes, where its check crashed, and once the cache has let go
+    of old files (its truth may be gone); and a check that cannot run fails the whole warm-up,
+    as one alone did."""
     import subprocess
     import threading
     import time
+    from playground.engine import cache
     from playground.grading import grade as grade_mod
+    monkeypatch.setenv("PLAYGROUND_CACHE", str(tmp_path / "truth"))
     chosen = lessons.all_lessons()[:4]
-    log, running, most, lock = [], [0], [0], threading.Lock()
+    log, running, most, lock, crash = [], [0], [0], threading.Lock(), set()
 
     def fake_run(argv, env, **kwargs):
         with lock:
             running[0] += 1
             most[0] = max(most[0], running[0])
-            log.append((argv[4], Path(argv[5]).name, env["MESA_SHADER_CACHE_DIR"]))
+            log.append((argv[4], Path(argv[5]).name))
+        assert env["MESA_SHADER_CACHE_DIR"] == str(tmp_path / "seed")
+        assert env["PLAYGROUND_CACHE"] == str(cache.folder())
         time.sleep(0.05)
-        (Path(env["MESA_SHADER_CACHE_DIR"]) / f"{argv[4]}-{Path(argv[5]).name}").touch()
+        (tmp_path / "seed" / f"{argv[4]}-{Path(argv[5]).name}").touch()
         with lock:
             running[0] -= 1
-        return subprocess.CompletedProcess(argv, 0)
+        return subprocess.CompletedProcess(argv, 2 if (argv[4], Path(argv[5]).name) in crash
+                                           else 1)
     monkeypatch.setattr(grade_mod.subprocess, "run", fake_run)
     (tmp_path / "seed").mkdir()
+    crash.add((chosen[3].id, "starter"))
     assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=2) == tmp_path / "seed"
-    assert most[0] == 2 and {f for _, _, f in log} == {str(tmp_path / "seed")}
+    assert most[0] == 2
     for lesson in chosen:
-        mine = [source for lid, source, _ in log if lid == lesson.id]
-        assert mine == ["solution", "starter"]
+        assert [source for lid, source in log if lid == lesson.id] == ["solution", "starter"]
     log.clear()
+    crash.clear()
     assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=1) is not None
-    assert most[0] == 2 and [lid for lid, _, _ in log] == \
-        [lesson.id for lesson in chosen for _ in range(2)]           # one at a time, in order
+    assert log == [(lesson.id, "solution") for lesson in chosen[:3]] + \
+        [(chosen[3].id, "solution"), (chosen[3].id, "starter")]     # it had crashed
+    log.clear()
+    real = grade_mod._code_digest
+    monkeypatch.setattr(grade_mod, "_code_digest",
+                        lambda base: real(base) + ("edited" if base == chosen[1].path else ""))
+    assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=1) is not None
+    assert log == [(lesson.id, "solution") for lesson in chosen[:2]] + \
+        [(chosen[1].id, "starter")] + [(lesson.id, "solution") for lesson in chosen[2:]]
+    log.clear()
+    time.sleep(0.01)
+    for volatile in (True, False):   # a student's maps let go: nothing to do; truth: again
+        spill = cache.folder() / f"namespace-{volatile}"
+        spill.mkdir(parents=True)
+        for i in range(cache.ON_DISK):
+            (spill / f"{i}.npy").touch()
+        cache.cached(spill.name, {"i": "new"}, lambda: np.zeros(2), volatile=volatile)
+        assert len(list(spill.iterdir())) == cache.ON_DISK
+        assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=1) is not None
+        if volatile:
+            assert log == [(lesson.id, "solution") for lesson in chosen]
+            log.clear()
+    assert log == [(lesson.id, source) for lesson in chosen for source in ("solution",
+                                                                           "starter")]
 
     def timing_out(argv, env, **kwargs):
         if argv[4] == chosen[2].id:

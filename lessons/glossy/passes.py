@@ -92,7 +92,7 @@ def prefiltered(ctx, exponent, kind="paraboloid", res=64, samples=64, environmen
            "lobe": "phong", "exponent": float(exponent), "kind": kind, "res": int(res),
            "samples": int(samples)}
     return cache.cached("glossy-maps", key, lambda: _prefilter_pass(
-        pipe, textures, exponent, kind, res, samples, source_res))
+        pipe, textures, exponent, kind, res, samples, source_res), volatile=True)
 
 
 def prefilter_pipeline(ctx, sharpen: bool = False) -> Pipeline:

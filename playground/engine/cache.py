@@ -31,8 +31,11 @@ def digest(key: dict) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True, default=repr).encode()).hexdigest()[:32]
 
 
-def cached(namespace: str, key: dict, compute) -> np.ndarray:
-    """``compute()``'s array for ``key``: from memory, from the disk, or computed and kept."""
+def cached(namespace: str, key: dict, compute, volatile: bool = False) -> np.ndarray:
+    """``compute()``'s array for ``key``: from memory, from the disk, or computed and kept.
+    ``volatile``: an array made from a student's code (a live loop's maps, one set a save),
+    whose namespace lets go of old files all the time; that says nothing of the truth the
+    cache holds (:func:`marked`)."""
     name = f"{namespace}/{digest(key)}"
     if name in _MEMORY:
         return _MEMORY[name]
@@ -41,14 +44,14 @@ def cached(namespace: str, key: dict, compute) -> np.ndarray:
         value = np.load(path, allow_pickle=False)
     except (OSError, ValueError):
         value = np.asarray(compute())
-        _store(path, value)
+        _store(path, value, volatile)
     if len(_MEMORY) >= KEPT:
         _MEMORY.pop(next(iter(_MEMORY)))
     _MEMORY[name] = value
     return value
 
 
-def _store(path: Path, value: np.ndarray) -> None:
+def _store(path: Path, value: np.ndarray, volatile: bool = False) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
@@ -56,15 +59,26 @@ def _store(path: Path, value: np.ndarray) -> None:
             np.save(f, value, allow_pickle=False)
         os.chmod(tmp, 0o644)       # mkstemp's 0600 would hide it from the grader's sandbox uid
         os.replace(tmp, path)
-        _prune(path.parent)
+        _prune(path.parent, signal=not volatile)
     except OSError:
         pass                       # a read-only folder: the value is still returned
 
 
-def marked(namespace: str, key: dict) -> bool:
+def marked(namespace: str, key: dict, since_pruned: bool = False) -> bool:
     """Whether :func:`mark` was called for ``key``: a yes/no answer kept on disk (a scene file
-    that passed its schema, see :meth:`playground.checking.lessons.Lesson.scene`)."""
-    return (folder() / namespace / f"{digest(key)}.ok").is_file()
+    that passed its schema, see :meth:`playground.checking.lessons.Lesson.scene`).
+    ``since_pruned``: only a mark made after the cache last let go of an array that was not
+    volatile (:func:`cached`), for a mark that vouches for what the cache holds (the grader's
+    warm-up)."""
+    path = folder() / namespace / f"{digest(key)}.ok"
+    try:
+        made = path.stat().st_mtime_ns
+    except OSError:
+        return False
+    try:
+        return not since_pruned or made > (folder() / PRUNED).stat().st_mtime_ns
+    except OSError:
+        return True                # nothing was ever let go
 
 
 def mark(namespace: str, key: dict) -> None:
@@ -79,10 +93,16 @@ def mark(namespace: str, key: dict) -> None:
         pass
 
 
-def _prune(namespace: Path, pattern: str = "*.npy") -> None:
+PRUNED = "pruned"                  # touched whenever the cache lets go of arrays of the truth
+
+
+def _prune(namespace: Path, pattern: str = "*.npy", signal: bool = False) -> None:
     files = sorted(namespace.glob(pattern), key=lambda p: p.stat().st_mtime_ns)
-    for old in files[:-ON_DISK] if len(files) > ON_DISK else []:
-        old.unlink(missing_ok=True)
+    old = files[:-ON_DISK] if len(files) > ON_DISK else []
+    for f in old:
+        f.unlink(missing_ok=True)
+    if old and signal:
+        (namespace.parent / PRUNED).touch()
 
 
 @functools.lru_cache(maxsize=64)

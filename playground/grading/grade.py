@@ -11,6 +11,7 @@ replaces the results only when everything is written.
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 import queue
@@ -145,28 +146,60 @@ def warm_shader_cache(lessons: list, folder: Path, jobs: int = 1) -> Path | None
 
     ``jobs`` lessons are warmed at a time (the grader's ``--jobs``), each lesson's two checks
     one after the other, so that its starter finds the truth its solution's check made. Mesa's
-    cache takes the processes' writes side by side, and the truth cache's writes are atomic."""
+    cache takes the processes' writes side by side, and the truth cache's writes are atomic.
+
+    A starter whose check has filled this truth cache before, with the same lesson and
+    playground code (:func:`_starter_key`), is not checked again: its truth is there, and it
+    would only compile the starter's programs, which a student's own text never meets; unless
+    the cache has let go of old files since (:func:`cache.marked`). Only the time is at stake,
+    never a verdict: every entry of the truth cache has its own key."""
     env = dict(os.environ, MESA_SHADER_CACHE_DIR=str(folder), PLAYGROUND_CACHE=str(cache.folder()))
     env.pop("MESA_SHADER_CACHE_DISABLE", None)
 
     def warm(lesson) -> bool:
         # the starter too: it fails every check, so the mistake models a failing student's
         # hints compare with are made once here and kept in the truth cache (cache.folder())
-        sources = [p for p in (lesson.solution_dir, lesson.path / "starter") if p.is_dir()]
+        starter = lesson.path / "starter"
+        key = _starter_key(lesson) if starter.is_dir() else None
+        sources = [p for p in (lesson.solution_dir, starter) if p.is_dir()
+                   and not (p == starter and cache.marked("warm-starters", key,
+                                                          since_pruned=True))]
         for source in sources:
             try:
-                subprocess.run([sys.executable, "-m", "playground", "check", lesson.id,
-                                str(source), "--no-images", "--json"],
-                               env=sandbox.child_env(**env), timeout=300,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                done = subprocess.run([sys.executable, "-m", "playground", "check", lesson.id,
+                                       str(source), "--no-images", "--json"],
+                                      env=sandbox.child_env(**env), timeout=300,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             except (OSError, subprocess.TimeoutExpired):
                 return False
+            if source == starter and done.returncode in (0, 1):     # a verdict, not a crash
+                cache.mark("warm-starters", key)
         return True
 
     with ThreadPoolExecutor(max(1, min(jobs, len(lessons)))) as pool:
         if not all(list(pool.map(warm, lessons))):
             return None
     return folder if folder.is_dir() and any(folder.iterdir()) else None
+
+
+def _starter_key(lesson) -> dict:
+    """What the truth a lesson's starter check leaves behind depends on: the lesson's code,
+    scenes, shaders and starter, and the playground's code (its README, pictures, references
+    and solution aside)."""
+    return {"lesson": lesson.id, "code": _code_digest(lesson.path),
+            "playground": _code_digest(Path(__file__).resolve().parents[1])}
+
+
+@functools.lru_cache(maxsize=None)
+def _code_digest(base: Path) -> str:
+    import hashlib
+    h = hashlib.sha256()
+    for p in sorted(base.rglob("*")):
+        parts = p.relative_to(base).parts
+        if p.suffix in (".py", ".toml", ".glsl", ".frag", ".vert") and p.is_file() and \
+                "__pycache__" not in parts and "solution" not in parts:
+            h.update(f"{'/'.join(parts)}\0{p.stat().st_size}\0".encode() + p.read_bytes())
+    return h.hexdigest()
 
 
 def _start_grade_child(work: Path, job: dict, sandboxed: bool, uid, shader_seed=None):
@@ -353,11 +386,13 @@ NO_SANDBOX = ("WARNING: graded with --no-sandbox: the students' code ran as plai
 
 
 def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
-          timeout: float | None = None, sandboxed: bool = True, flip: bool = False) -> list[dict]:
+          timeout: float | None = None, sandboxed: bool = True, flip: bool = False,
+          timings: dict | None = None) -> list[dict]:
     """Grade every student folder in ``submissions`` into ``results``. ``sandboxed=False``
     (``--no-sandbox``) runs without bubblewrap, loudly: see :data:`NO_SANDBOX`. ``flip``: add
     NVIDIA FLIP to the pictures of failed images (``--flip``; off by default: it informs and
-    never decides, and it is the largest cost of a wrong submission's check)."""
+    never decides, and it is the largest cost of a wrong submission's check). ``timings``, a
+    dict, gets the seconds of the warm-up (``warm_up_s``) that grading a class starts with."""
     if sandboxed and (why := bwrap.problem()):
         raise GradeError(f"cannot grade: {why} Student code must run in a sandbox; to grade "
                          "anyway, without any isolation, pass --no-sandbox.")
@@ -389,7 +424,10 @@ def grade(submissions: Path, results: Path, lesson_ids=None, jobs: int = 1,
     staging = Path(tempfile.mkdtemp(prefix="playground-results-", dir=results.parent))
     seed_dir = Path(tempfile.mkdtemp(prefix="playground-shaders-"))
     os.chmod(seed_dir, 0o755)
+    t = time.perf_counter()
     seed = warm_shader_cache(chosen, seed_dir, jobs) if len(students) > 1 else None
+    if timings is not None:
+        timings["warm_up_s"] = time.perf_counter() - t
     tick = _progress(len(students))
 
     def one(student):
