@@ -700,11 +700,14 @@ def _warm_process_check() -> None:
     """What one full submission costs where nothing starts: every lesson checked in one process
     that has its GL context, imports and caches, each with GLSL of its own (a new student's, so
     the shader cache has the program but every map made with the student's code is made again),
-    the student's Python in its sandbox as in a check, no pictures written."""
+    the student's Python in its sandbox as in a check, no pictures written; LLVM's passes as a
+    grade child has them (:func:`playground.engine.gpu.quick_compiles`: before the ninth
+    session this bound was timed with them on, 3.6–4.8 s)."""
     import uuid
     from .checking.checker import check
     from .engine import gpu
     chosen = lessons.all_lessons()
+    gpu.quick_compiles()                  # as gradechild: each student's GLSL is new
     gpu.context()
     with tempfile.TemporaryDirectory() as tmp:
         def copy(lesson):

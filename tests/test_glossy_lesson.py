@@ -253,12 +253,22 @@ def test_brute_force_is_cached_on_disk(tmp_path, monkeypatch):
 
 
 def test_the_disk_cache_keeps_a_bounded_number_of_files(tmp_path, monkeypatch):
+    """Over ON_DISK files a namespace lets go of the least recently written, down to three
+    quarters of it, so that the next stores need not read every file's time."""
+    import os
     from playground.engine import cache
     monkeypatch.setenv("PLAYGROUND_CACHE", str(tmp_path))
-    monkeypatch.setattr(cache, "ON_DISK", 5)
-    for i in range(9):
+    monkeypatch.setattr(cache, "ON_DISK", 8)
+    name = {i: f"{cache.digest({'i': i})}.npy" for i in range(10)}
+    for i in range(8):
         cache.cached("many", {"i": i}, lambda: np.zeros(2))
-    assert len(list((tmp_path / "many").glob("*.npy"))) == 5
+        os.utime(tmp_path / "many" / name[i], (1000 + i, 1000 + i))   # written in this order
+    assert len(list((tmp_path / "many").glob("*.npy"))) == 8
+    cache.cached("many", {"i": 8}, lambda: np.zeros(2))
+    assert sorted(p.name for p in (tmp_path / "many").glob("*.npy")) == \
+        sorted(name[i] for i in range(3, 9))
+    cache.cached("many", {"i": 9}, lambda: np.zeros(2))
+    assert len(list((tmp_path / "many").glob("*.npy"))) == 7
 
 
 def test_an_unwritable_cache_folder_still_computes(tmp_path, monkeypatch):

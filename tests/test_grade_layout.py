@@ -154,7 +154,7 @@ def test_the_warm_up_checks_lessons_side_by_side_and_a_starter_once_per_code(tmp
         for i in range(cache.ON_DISK):
             (spill / f"{i}.npy").touch()
         cache.cached(spill.name, {"i": "new"}, lambda: np.zeros(2), volatile=volatile)
-        assert len(list(spill.iterdir())) == cache.ON_DISK
+        assert len(list(spill.iterdir())) == cache.ON_DISK * 3 // 4
         assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=1) is not None
         if volatile:
             assert log == [(lesson.id, "solution") for lesson in chosen]

@@ -97,12 +97,26 @@ PRUNED = "pruned"                  # touched whenever the cache lets go of array
 
 
 def _prune(namespace: Path, pattern: str = "*.npy", signal: bool = False) -> None:
-    files = sorted(namespace.glob(pattern), key=lambda p: p.stat().st_mtime_ns)
-    old = files[:-ON_DISK] if len(files) > ON_DISK else []
+    """Over :data:`ON_DISK` files, let go of the least recently written down to three quarters
+    of it: the files are counted at every store but their times read only then (a namespace
+    that a live loop keeps full had read 256 times at every store, 4 ms each, 14 a glossy
+    check after an edit)."""
+    files = list(namespace.glob(pattern))
+    if len(files) <= ON_DISK:
+        return
+    files.sort(key=_written)
+    old = files[:len(files) - ON_DISK * 3 // 4]
     for f in old:
         f.unlink(missing_ok=True)
-    if old and signal:
+    if signal:
         (namespace.parent / PRUNED).touch()
+
+
+def _written(path: Path) -> int:
+    try:
+        return path.stat().st_mtime_ns
+    except OSError:
+        return 0                   # gone already (another process let go of it)
 
 
 @functools.lru_cache(maxsize=64)
