@@ -162,6 +162,12 @@ def test_the_warm_up_checks_lessons_side_by_side_and_a_starter_once_per_code(tmp
     assert log == [(lesson.id, source) for lesson in chosen for source in ("solution",
                                                                            "starter")]
 
+    log.clear()                      # a student pack: no solution, the starter every time
+    monkeypatch.setattr(type(chosen[0]), "solution_dir",
+                        property(lambda self: self.path / "no-solution-here"))
+    assert grade_mod.warm_shader_cache(chosen, tmp_path / "seed", jobs=1) is not None
+    assert log == [(lesson.id, "starter") for lesson in chosen]
+
     def timing_out(argv, env, **kwargs):
         if argv[4] == chosen[2].id:
             raise subprocess.TimeoutExpired(argv, 300)

@@ -149,7 +149,7 @@ def warm_shader_cache(lessons: list, folder: Path, jobs: int = 1) -> Path | None
     cache takes the processes' writes side by side, and the truth cache's writes are atomic.
 
     A starter whose check has filled this truth cache before, with the same lesson and
-    playground code (:func:`_starter_key`), is not checked again: its truth is there, and it
+    playground code (:func:`_starter_key`), is not checked again where there is a solution: its truth is there, and it
     would only compile the starter's programs, which a student's own text never meets; unless
     the cache has let go of old files since (:func:`cache.marked`). Only the time is at stake,
     never a verdict: every entry of the truth cache has its own key."""
@@ -159,11 +159,14 @@ def warm_shader_cache(lessons: list, folder: Path, jobs: int = 1) -> Path | None
     def warm(lesson) -> bool:
         # the starter too: it fails every check, so the mistake models a failing student's
         # hints compare with are made once here and kept in the truth cache (cache.folder())
+        # where there is no solution (a student pack) the starter is what fills the shader
+        # cache, and it is checked every time
         starter = lesson.path / "starter"
         key = _starter_key(lesson) if starter.is_dir() else None
+        skip = lesson.solution_dir.is_dir() and key is not None and \
+            cache.marked("warm-starters", key, since_pruned=True)
         sources = [p for p in (lesson.solution_dir, starter) if p.is_dir()
-                   and not (p == starter and cache.marked("warm-starters", key,
-                                                          since_pruned=True))]
+                   and not (p == starter and skip)]
         for source in sources:
             try:
                 done = subprocess.run([sys.executable, "-m", "playground", "check", lesson.id,
