@@ -1,7 +1,6 @@
 """Lesson discovery and metadata. A lesson is a folder; see the README, section "Lesson format"."""
 from __future__ import annotations
 
-import functools
 import hashlib
 import importlib
 import os
@@ -108,8 +107,9 @@ class Lesson:
     def _format_digest(self) -> str:
         """A digest of the code that decides whether a scene file of this lesson is valid: the
         files are read once a process for each size and time they have, not once a scene."""
-        return _files_digest(tuple(_stamp(p) for p in (
-            Path(scene_mod.__file__).with_name("schema.py"), self.path / "scene_format.py")))
+        from ..engine import cache
+        return cache.files_digest((Path(scene_mod.__file__).with_name("schema.py"),
+                                   self.path / "scene_format.py"))
 
     def scene_tables(self) -> dict:
         """The scene tables and keys this lesson adds to the schema (``SCENE_TABLES`` in its
@@ -168,22 +168,6 @@ class Lesson:
             p = self.solution_dir / name
             h.update(name.encode() + b"\0" + (p.read_bytes() if p.is_file() else b"<missing>"))
         return h.hexdigest()
-
-
-def _stamp(path: Path) -> tuple:
-    try:
-        st = path.stat()
-        return str(path), st.st_mtime_ns, st.st_size
-    except OSError:
-        return str(path), None, None
-
-
-@functools.lru_cache(maxsize=32)
-def _files_digest(stamps: tuple) -> str:
-    h = hashlib.sha256()
-    for path, _, size in stamps:
-        h.update(Path(path).read_bytes() if size is not None else b"<none>")
-    return h.hexdigest()
 
 
 def root() -> Path:

@@ -119,6 +119,30 @@ def _written(path: Path) -> int:
         return 0                   # gone already (another process let go of it)
 
 
+def files_digest(paths) -> str:
+    """A digest of files, their names and bytes (a missing one counted as missing), read once a
+    process for each size and time a file has: an edited file is a new digest, an unchanged
+    one costs a stat."""
+    return _files_digest(tuple(_stamp(Path(p)) for p in paths))
+
+
+def _stamp(path: Path) -> tuple:
+    try:
+        st = path.stat()
+        return str(path), st.st_mtime_ns, st.st_size
+    except OSError:
+        return str(path), None, None
+
+
+@functools.lru_cache(maxsize=64)
+def _files_digest(stamps: tuple) -> str:
+    h = hashlib.sha256()
+    for path, _, size in stamps:
+        h.update(f"{path}\0".encode() + (Path(path).read_bytes() if size is not None
+                                          else b"<none>") + b"\0")
+    return h.hexdigest()
+
+
 @functools.lru_cache(maxsize=64)
 def code_digest(*modules) -> str:
     """A digest of the source files of ``modules``: part of a key whose array that code makes,

@@ -11,7 +11,6 @@ replaces the results only when everything is written.
 """
 from __future__ import annotations
 
-import functools
 import json
 import os
 import queue
@@ -149,12 +148,14 @@ def warm_shader_cache(lessons: list, folder: Path, jobs: int = 1) -> Path | None
     cache takes the processes' writes side by side, and the truth cache's writes are atomic.
 
     A starter whose check has filled this truth cache before, with the same lesson and
-    playground code (:func:`_starter_key`), is not checked again where there is a solution: its truth is there, and it
-    would only compile the starter's programs, which a student's own text never meets; unless
-    the cache has let go of old files since (:func:`cache.marked`). Only the time is at stake,
-    never a verdict: every entry of the truth cache has its own key."""
+    playground code (:func:`_starter_key`), is not checked again where there is a solution:
+    its truth is there, and it would only compile the starter's programs, which a student's
+    own text never meets; unless the cache has let go of old files since
+    (:func:`cache.marked`). Only the time is at stake, never a verdict: every entry of the
+    truth cache has its own key."""
     env = dict(os.environ, MESA_SHADER_CACHE_DIR=str(folder), PLAYGROUND_CACHE=str(cache.folder()))
     env.pop("MESA_SHADER_CACHE_DISABLE", None)
+    code = _code_digest(Path(__file__).resolve().parents[1])       # the playground's, once
 
     def warm(lesson) -> bool:
         # the starter too: it fails every check, so the mistake models a failing student's
@@ -162,7 +163,7 @@ def warm_shader_cache(lessons: list, folder: Path, jobs: int = 1) -> Path | None
         # where there is no solution (a student pack) the starter is what fills the shader
         # cache, and it is checked every time
         starter = lesson.path / "starter"
-        key = _starter_key(lesson) if starter.is_dir() else None
+        key = _starter_key(lesson, code) if starter.is_dir() else None
         skip = lesson.solution_dir.is_dir() and key is not None and \
             cache.marked("warm-starters", key, since_pruned=True)
         sources = [p for p in (lesson.solution_dir, starter) if p.is_dir()
@@ -185,24 +186,18 @@ def warm_shader_cache(lessons: list, folder: Path, jobs: int = 1) -> Path | None
     return folder if folder.is_dir() and any(folder.iterdir()) else None
 
 
-def _starter_key(lesson) -> dict:
+def _starter_key(lesson, playground: str) -> dict:
     """What the truth a lesson's starter check leaves behind depends on: the lesson's code,
-    scenes, shaders and starter, and the playground's code (its README, pictures, references
-    and solution aside)."""
-    return {"lesson": lesson.id, "code": _code_digest(lesson.path),
-            "playground": _code_digest(Path(__file__).resolve().parents[1])}
+    scenes, shaders and starter, and the playground's code (``playground``, its
+    :func:`_code_digest`); their README, pictures, references and solution aside."""
+    return {"lesson": lesson.id, "code": _code_digest(lesson.path), "playground": playground}
 
 
-@functools.lru_cache(maxsize=None)
 def _code_digest(base: Path) -> str:
-    import hashlib
-    h = hashlib.sha256()
-    for p in sorted(base.rglob("*")):
-        parts = p.relative_to(base).parts
-        if p.suffix in (".py", ".toml", ".glsl", ".frag", ".vert") and p.is_file() and \
-                "__pycache__" not in parts and "solution" not in parts:
-            h.update(f"{'/'.join(parts)}\0{p.stat().st_size}\0".encode() + p.read_bytes())
-    return h.hexdigest()
+    """The digest of the code files under ``base``."""
+    return cache.files_digest(sorted(
+        p for p in base.rglob("*") if p.suffix in (".py", ".toml", ".glsl", ".frag", ".vert")
+        and not {"__pycache__", "solution"} & set(p.relative_to(base).parts) and p.is_file()))
 
 
 def _start_grade_child(work: Path, job: dict, sandboxed: bool, uid, shader_seed=None):
