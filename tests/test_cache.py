@@ -72,3 +72,21 @@ def test_a_rotated_or_unguarded_map_is_a_key_of_its_own(fresh):
     assert np.array_equal(bare, mapbuild.build("paraboloid", env, 8, 2, False))
     assert not np.array_equal(plain, turned)
     assert len(list((fresh / "environment-map").glob("*.npy"))) == 3
+
+
+def test_files_digest_follows_each_files_bytes_and_name():
+    """cache.files_digest: the same files give the same digest; an edit (of the same size
+    too), a missing file and another name each give another."""
+    import os
+    import tempfile
+    from pathlib import Path
+    d = Path(tempfile.mkdtemp())
+    (d / "a.py").write_text("x = 1\n")
+    (d / "b.py").write_text("x = 1\n")
+    first = cache.files_digest([d / "a.py"])
+    assert cache.files_digest([d / "a.py"]) == first
+    assert cache.files_digest([d / "b.py"]) != first                 # the name counts
+    assert cache.files_digest([d / "a.py", d / "gone.py"]) != first
+    (d / "a.py").write_text("x = 2\n")                               # the same size
+    os.utime(d / "a.py", ns=(1, 1))                                  # another time
+    assert cache.files_digest([d / "a.py"]) != first

@@ -138,8 +138,11 @@ def _stamp(path: Path) -> tuple:
 def _files_digest(stamps: tuple) -> str:
     h = hashlib.sha256()
     for path, _, size in stamps:
-        h.update(f"{path}\0".encode() + (Path(path).read_bytes() if size is not None
-                                          else b"<none>") + b"\0")
+        try:
+            data = Path(path).read_bytes() if size is not None else b"<none>"
+        except OSError:
+            data = b"<unreadable>"      # whoever needs the file says so, naming it
+        h.update(f"{path}\0".encode() + data + b"\0")
     return h.hexdigest()
 
 
