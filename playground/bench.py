@@ -620,7 +620,7 @@ def sandbox_cost(runs: int = 7) -> dict:
     and the student's Python for phong-table (interpreter, numpy, the lesson's calls, the
     student's solution) in the sandbox and as a plain process, medians over ``runs``."""
     import subprocess
-    from .checking import bwrap, sandbox
+    from .checking import bwrap, sandbox, zygote
     lesson = lessons.get("phong-table")
     uid = 65532 if os.geteuid() == 0 else None
     empty = bwrap.command("student", ["/bin/true"], uid=uid)
@@ -636,6 +636,28 @@ def sandbox_cost(runs: int = 7) -> dict:
             fn()
             times.append(time.perf_counter() - t)
         out[name] = statistics.median(times)
+    # a whole submission's Python: a sandbox a lesson, against one zygote (its start included)
+    chosen = [l for l in lessons.all_lessons()
+              if any(f.endswith(".py") for f in l.student_files)]
+    with tempfile.TemporaryDirectory() as tmp:
+        os.chmod(tmp, 0o711)             # as the grader's work folder: the sandbox uid reads
+        for l in chosen:
+            sandbox.copy_submission(l, l.solution_dir, Path(tmp) / l.id)
+
+        def forked():
+            with zygote.Zygote(Path(tmp), chosen, True) as z:
+                for l in chosen:
+                    z.run(l, Path(tmp) / l.id)
+        ways = {"submission_sandboxes_s": lambda: [sandbox.start_for(
+            l, Path(tmp) / l.id, True).wait() for l in chosen], "submission_zygote_s": forked}
+        times = {k: [] for k in ways}
+        for _ in range(runs):            # interleaved
+            for k, fn in ways.items():
+                t = time.perf_counter()
+                fn()
+                times[k].append(time.perf_counter() - t)
+        out.update({k: statistics.median(v) for k, v in times.items()},
+                   submission_lessons=len(chosen))
     return out
 
 
@@ -678,7 +700,10 @@ def grade_throughput(students: int = 200, jobs: int = 2) -> int:
     cost = sandbox_cost()
     print(f"sandbox start cost (medians): empty bubblewrap sandbox {1000 * cost['bwrap_empty_s']:.0f}"
           f" ms; the student's Python for phong-table {1000 * cost['student_python_sandboxed_s']:.0f}"
-          f" ms sandboxed vs {1000 * cost['student_python_plain_s']:.0f} ms as a plain process")
+          f" ms sandboxed vs {1000 * cost['student_python_plain_s']:.0f} ms as a plain process;"
+          f" a whole submission's Python ({cost['submission_lessons']} lessons) in one sandbox "
+          f"forking a child a lesson {1000 * cost['submission_zygote_s']:.0f} ms vs "
+          f"{1000 * cost['submission_sandboxes_s']:.0f} ms in a sandbox a lesson")
     print(f"graded {students} students × {len(chosen)} lessons ({checks} checks) with --jobs "
           f"{jobs} in {wall:.1f} s: {rate:.2f} full submissions/s ({rate / jobs:.2f} per core), "
           f"{1000 * wall * jobs / len(verdicts):.0f} ms per lesson check per core; "
@@ -700,29 +725,51 @@ def _warm_process_check() -> None:
     """What one full submission costs where nothing starts: every lesson checked in one process
     that has its GL context, imports and caches, each with GLSL of its own (a new student's, so
     the shader cache has the program but every map made with the student's code is made again),
-    the student's Python in its sandbox as in a check, no pictures written; LLVM's passes as a
+    the student's Python forked in one sandbox, as the grader runs it (:class:`sandbox.Zygote`,
+    since the tenth session), beside the check; no pictures written; LLVM's passes as a
     grade child has them (:func:`playground.engine.gpu.quick_compiles`: before the ninth
     session this bound was timed with them on, 3.6–4.8 s)."""
+    import threading
     import uuid
+    from .checking import bwrap, zygote
     from .checking.checker import check
     from .engine import gpu
     chosen = lessons.all_lessons()
     gpu.quick_compiles()                  # as gradechild: each student's GLSL is new
     gpu.context()
-    with tempfile.TemporaryDirectory() as tmp:
+
+    class Overlapped:                     # the zygote's run beside this check, as in grading
+        def __init__(self, server, lesson, sub):
+            self.thread = threading.Thread(target=lambda: setattr(
+                self, "run", server.run(lesson, sub)))
+            self.thread.start()
+
+        def wait(self):
+            self.thread.join()
+            return self.run
+
+    with tempfile.TemporaryDirectory() as tmp, \
+            zygote.Zygote(Path(tmp), chosen, bwrap.problem() is None) as server:
+        os.chmod(tmp, 0o711)              # as the grader's work folder: the sandbox uid reads
+        server.start()                    # from this thread, which outlives it
+
         def copy(lesson):
             tag = uuid.uuid4().hex
             return edited_copy(lesson.solution_dir, Path(tmp) / tag / lesson.id, tag)
+
+        def one(lesson):
+            sub = copy(lesson)
+            check(lesson, sub, None, with_flip=False, started=Overlapped(server, lesson, sub))
         for lesson in chosen:                       # imports, programs and truth, once
-            check(lesson, copy(lesson), None, with_flip=False)
+            one(lesson)
         seconds = []
         for _ in range(3):
             t = time.perf_counter()
             for lesson in chosen:
-                check(lesson, copy(lesson), None, with_flip=False)
+                one(lesson)
             seconds.append(time.perf_counter() - t)
-    print(f"one full submission checked in a warm process (nothing started but the student's "
-          f"sandboxed Python): {statistics.median(seconds):.2f} s, median of 3 ({len(chosen)} "
+    print(f"one full submission checked in a warm process (nothing started but a fork of the "
+          f"student's sandboxed Python a lesson): {statistics.median(seconds):.2f} s, median of 3 ({len(chosen)} "
           "lessons) — the bound on what a faster grader could reach on this machine")
 
 

@@ -95,6 +95,12 @@ def test_grade_throughput_runs_a_small_class(capsys):
     warm, first = map(float, re.search(r"warm-up \(.*?\): (\d+\.\d) s \(the bench's own "
                                        r"before it.*?: (\d+\.\d) s\)", out).groups())
     assert 0 < warm and 0 < first
+    # a whole submission's Python through one zygote, beside a sandbox a lesson
+    lessons_, zygote, apart = re.search(r"a whole submission's Python \((\d+) lessons\) in one "
+                                        r"sandbox forking a child a lesson (\d+) ms vs (\d+) ms",
+                                        out).groups()
+    assert int(lessons_) >= 5 and 0 < int(zygote) and 0 < int(apart)
+    assert "nothing started but a fork of the student's sandboxed Python a lesson" in out
 
 
 def test_bench_all_quick_runs_every_lessons_bench(tmp_path):

@@ -175,7 +175,10 @@ found = []
 paths = {FORBIDDEN!r} + [{str(victim / 'phong.py')!r}, {str(results)!r},
                          "/proc/{PARENT_PID}/cmdline"]
 paths += glob.glob("/tmp/playground-grade-*/job.json") + glob.glob("/tmp/playground-*/in/*/*")
-for path in paths:
+own = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep   # this student's
+for path in paths:                                                          # lessons' files
+    if path.startswith(own):
+        continue
     try:
         if os.path.isdir(path):
             found.append(f"{{path}}: listed {{os.listdir(path)}}")

@@ -3,9 +3,10 @@
 Two profiles, both built from absence rather than permissions — what is not bound into the
 sandbox does not exist there:
 
-* ``student``: the student's Python. Sees the interpreter and its libraries, the engine part of
-  this package and the optics module a lesson's inputs are made with (environments), the lesson's
-  ``calls.py`` and scene files, and a copy of the student's own files. Nothing of truth
+* ``student``: the student's Python (a child a lesson, forked by :mod:`.forkserver` in the
+  grader). Sees the interpreter and its libraries, the engine part of this package and the
+  optics module a lesson's inputs are made with (environments), the lessons' ``calls.py`` and
+  scene files, and a copy of the student's own files. Nothing of truth
   (``brdf``, ``mapbuild``, the lessons' ``truth.py``/``checks.py``), references, solutions,
   other students, results or ``.git``.
 * ``gl``: the grade child, which compiles and renders the student's GLSL and judges. Sees the
@@ -35,7 +36,7 @@ PACKAGE = Path(__file__).resolve().parents[1]          # .../playground
 # the child itself, and the optics module that lessons' inputs are made with (environments) —
 # never brdf, envmap, mapbuild or prefilter, the truth of the lessons' tables, lookups and maps.
 STUDENT_PACKAGE = ["__init__.py", "engine", "checking/__init__.py", "checking/child.py",
-                   "checking/frames.py",
+                   "checking/forkserver.py", "checking/frames.py",
                    "optics/__init__.py", "optics/environment.py"]
 # Environment variables that cross into a sandbox (values from this process), besides the
 # ones the profiles set themselves: the GL driver's and the BLAS's knobs, never anything else.
@@ -176,13 +177,17 @@ def _env(extra: dict) -> list[str]:
 
 
 def command(profile: str, argv: list[str], *, ro: list = (), rw: list = (), env: dict | None = None,
-            cwd: str = "/tmp", uid=None) -> list[str]:
+            cwd: str = "/tmp", uid=None, init: bool = False, info_fd=None) -> list[str]:
     """The bwrap command line that runs ``argv`` in ``profile`` ("student" or "gl"). ``ro`` and
     ``rw`` are extra paths bound read-only / read-write at their own paths (or ``(src, dest)``
     pairs); ``env`` variables are set on top of the allow-list; ``uid``: as root, the unused
-    uid the sandboxed process runs as."""
+    uid the sandboxed process runs as. ``init``: ``argv`` is the PID namespace's init (bwrap's
+    --as-pid-1), which nothing inside can stop or kill, and which reaps every orphan.
+    ``info_fd``: where bwrap writes ``{"child-pid": …}``, the sandboxed process's pid here."""
     exe = shutil.which("bwrap") or "bwrap"
-    args = [exe, *_namespaces(uid), "--die-with-parent", "--new-session", "--hostname", "sandbox"]
+    args = [exe, *_namespaces(uid), "--die-with-parent", "--new-session", "--hostname", "sandbox",
+            *(["--as-pid-1"] if init else []),
+            *(["--info-fd", str(info_fd)] if info_fd is not None else [])]
     # the private /tmp first: binds below it (a checkout or a virtual environment under /tmp,
     # the grader's work folders) go on top of it, not under it
     args += ["--proc", "/proc", "--dev", "/dev",

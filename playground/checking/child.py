@@ -98,11 +98,16 @@ def student_error(exc: BaseException, submission: Path, what: str) -> str:
 
 def main(job_path: str, hold: bool = False) -> None:
     job = json.loads(Path(job_path).read_text())
-    submission = Path(job["submission"])
     # results go back as frames on one pipe (see playground.checking.frames), never as files
-    channel = os.fdopen(int(os.environ["PLAYGROUND_RESULTS_FD"]), "wb", buffering=0)
-    os.environ.pop("PLAYGROUND_RESULTS_FD")
+    channel = os.fdopen(int(os.environ.pop("PLAYGROUND_RESULTS_FD")), "wb", buffering=0)
     _limits(job)
+    run(job, channel, job_path if hold else None)
+
+
+def run(job: dict, channel, held: str | None = None) -> None:
+    """Import the student's files and make the lesson's calls, each result a frame on
+    ``channel``. ``held``: the job file of a child started ahead, read again at the go."""
+    submission = Path(job["submission"])
     import numpy as np
     from playground.checking import frames
     from playground.engine import scene as scene_mod
@@ -115,9 +120,9 @@ def main(job_path: str, hold: bool = False) -> None:
     spec = importlib.util.spec_from_file_location("lesson_calls", Path(job["lesson_dir"]) / "calls.py")
     lesson = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(lesson)
-    if hold:                # started ahead (watch): interpreter, numpy and the lesson's calls are
+    if held:                # started ahead (watch): interpreter, numpy and the lesson's calls are
         sys.stdin.readline()    # loaded; wait for the save, whose files are in the copy now
-        job = json.loads(Path(job_path).read_text())
+        job = json.loads(Path(held).read_text())
 
     sys.path.insert(0, str(submission))
     _guard_imports(set(job.get("imports", ["numpy"])), {Path(f).stem for f in job["files"]},

@@ -238,11 +238,7 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
     copy = workdir / "submission"
     if not hold:                    # held: Handle.release copies it, as it is then
         copy_submission(lesson, submission, copy)
-    job = {"lesson_dir": str(lesson.path), "submission": str(copy),
-           "files": [f for f in py_files if hold or (copy / f).is_file()],
-           "scenes": [s.to_dict() for s in scenes], "memory_limit_mb": lesson.memory_limit_mb,
-           "cpu_limit_s": lesson.time_limit + 1, "nproc": NPROC if uid is not None else None,
-           "call_time_limit": lesson.call_time_limit, "imports": list(lesson.imports)}
+    job = _job(lesson, copy, [f for f in py_files if hold or (copy / f).is_file()], scenes, uid)
     (workdir / "job.json").write_text(json.dumps(job))
     os.chmod(workdir / "job.json", 0o644)
     argv = [sys.executable, "-m", "playground.checking.child", str(workdir / "job.json")] + \
@@ -281,6 +277,15 @@ def start(lesson, submission: Path, scenes, py_files, sandboxed: bool | None = N
                held=(lesson, Path(submission)) if hold else None)
     h.retry = (lesson, submission, scenes, py_files) if fallback else None
     return h
+
+
+def _job(lesson, copy: Path, files, scenes, uid) -> dict:
+    """What the child reads: where the lesson's calls and the student's files are, the
+    scenes, and the limits."""
+    return {"lesson_dir": str(lesson.path), "submission": str(copy), "files": list(files),
+            "scenes": [s.to_dict() for s in scenes], "memory_limit_mb": lesson.memory_limit_mb,
+            "cpu_limit_s": lesson.time_limit + 1, "nproc": NPROC if uid is not None else None,
+            "call_time_limit": lesson.call_time_limit, "imports": list(lesson.imports)}
 
 
 def _scene_files(scenes) -> list[Path]:
@@ -332,22 +337,28 @@ def _abandoned(proc, workdir) -> None:
 
 
 def wait(h: Handle) -> StudentRun:
-    run = StudentRun()
     try:
         timed_out = not _wait(h.proc, max(0.1, h.timeout - (time.perf_counter() - h.started)))
     finally:
         _kill(h.proc)                # also on Ctrl-C while waiting: nothing outlives the check
     if h.own_uid is not None:
         release_uid(h.own_uid)
-    run.seconds = time.perf_counter() - h.started
+    seconds = time.perf_counter() - h.started
     records = h.reader.finish()
-    run.log = h.log.finish()
+    log = h.log.finish()
     shutil.rmtree(h.workdir, ignore_errors=True)
     h._abandoned.detach()
     if h.retry and not records and h.proc.returncode and bwrap.problem():
         # bubblewrap could not make the sandbox here (it ran nothing): a plain process, as the
         # probe would have chosen (a student's own machine; the grader never gets here)
         return wait(start(*h.retry, sandboxed=False))
+    return _outcome(records, h.reader.problem, log, seconds, timed_out, h.proc.returncode,
+                    h.timeout)
+
+
+def _outcome(records, problem, log, seconds, timed_out, code, timeout) -> StudentRun:
+    """The run that a child's result frames, its printed output and its end tell."""
+    run = StudentRun(log=log, seconds=seconds)
     pending = None
     for rec, arr in records:
         event = rec["event"]
@@ -367,18 +378,17 @@ def wait(h: Handle) -> StudentRun:
             pending = None
         elif event == "fatal":
             run.fatal = rec["message"]
-    if h.reader.problem and run.fatal is None:
-        run.fatal = h.reader.problem
+    if problem and run.fatal is None:
+        run.fatal = problem
     finished = any(r["event"] == "finished" for r, _ in records)
     if timed_out:
         culprit = f" while running {pending['call']}" if pending else ""
-        run.fatal = (f"Your Python code did not finish within {h.timeout:g} s{culprit}: "
+        run.fatal = (f"Your Python code did not finish within {timeout:g} s{culprit}: "
                      "look for an infinite loop or a very slow Python loop (use numpy arrays).")
     elif pending is not None and run.fatal is None:
-        code = h.proc.returncode
         why = {-9: "it was killed (memory limit, or a signal)",
                -11: "it crashed (segmentation fault)",
-               -int(signal.SIGXCPU): f"it used up its CPU time (limit {h.timeout + 2:g} s)",
+               -int(signal.SIGXCPU): f"it used up its CPU time (limit {timeout + 2:g} s)",
                -int(signal.SIGXFSZ): "it wrote a file over the size limit (256 MiB)",
                0: "it exited early (sys.exit or os._exit in your code?)"}.get(
             code, f"the process ended with code {code}")
@@ -390,7 +400,7 @@ def wait(h: Handle) -> StudentRun:
                          "This is a bug in the playground, not in your submission: report it.")
         else:
             run.fatal = ("Your Python code ended the checker's process before it finished "
-                         f"(exit code {h.proc.returncode}); do not call sys.exit() or "
+                         f"(exit code {code}); do not call sys.exit() or "
                          "os._exit(), and keep memory use below the limit.")
     return run
 

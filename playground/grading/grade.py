@@ -24,7 +24,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from ..checking import bwrap, frames, sandbox
+from ..checking import bwrap, frames, sandbox, zygote
 from ..checking import lessons as lessons_mod
 from ..checking.sandbox import MAX_FILE_BYTES
 from ..engine import cache
@@ -263,11 +263,12 @@ def _run_child(student, sources, todo, out_dir, timeout, sandboxed, shader_seed=
         errors = frames.Tail(proc.stderr, 4000)
         lines: queue.Queue = queue.Queue()
         threading.Thread(target=_lines, args=(proc.stdout, lines), daemon=True).start()
+        # one sandbox for the student's Python, forking a child a lesson (zygote.Zygote)
+        student_python = zygote.Zygote(work / "in", todo, sandboxed)
         try:
             for lesson in todo:
                 # the student's Python runs while the grade child sets up this lesson
-                handle = sandbox.start_for(lesson, work / "in" / lesson.id, sandboxed)
-                run = handle.wait() if handle else sandbox.StudentRun()
+                run = student_python.run(lesson, work / "in" / lesson.id)
                 try:
                     run.send(proc.stdin)
                 except (BrokenPipeError, OSError):
@@ -286,6 +287,7 @@ def _run_child(student, sources, todo, out_dir, timeout, sandboxed, shader_seed=
                     _keep_pictures(v, work / "out" / lesson.id, out_dir / lesson.id)
                     got[lesson.id] = v
         finally:
+            student_python.close()
             try:
                 os.killpg(proc.pid, 9)     # bwrap's PID namespace takes everything with it
             except ProcessLookupError:
