@@ -85,7 +85,7 @@ def cmd_check(a) -> int:
     from .checking.checker import check
     before = time.perf_counter() - _IMPORTED
     v = check(lesson, Path(a.submission), out_dir, with_flip=not a.no_flip, started=started)
-    v.timings = {"before the check (the child started; numpy, OpenImageIO, the checker imported)":
+    v.timings = {"before the check (the child started; numpy and the checker imported)":
                  round(before, 4), **v.timings}
     if a.json:
         print(json.dumps(v.to_dict(), indent=2, default=str))

@@ -93,7 +93,7 @@ def check(lesson, submission, out_dir: Path | None = None, with_flip: bool = Tru
         # work, the lesson's early checks (a shader probe) included.
         lap("the submission's files and the scenes read")
         refs = references.load(lesson)
-        lap("references read")
+        lap("references read (OpenImageIO imported at the first)")
         from ..engine import render as render_mod
         gpu.context()
         lap("GL context (moderngl imported, the context made)")

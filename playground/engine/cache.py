@@ -100,11 +100,13 @@ def _prune(namespace: Path, pattern: str = "*.npy", signal: bool = False) -> Non
     """Over :data:`ON_DISK` files, let go of the least recently written down to three quarters
     of it: the files are counted at every store but their times read only then (a namespace
     that a live loop keeps full had read 256 times at every store, 4 ms each, 14 a glossy
-    check after an edit)."""
-    files = list(namespace.glob(pattern))
-    if len(files) <= ON_DISK:
+    check after an edit); counted with os.scandir, which builds no Path a file."""
+    suffix = pattern.removeprefix("*")
+    with os.scandir(namespace) as entries:
+        names = [e.name for e in entries if e.name.endswith(suffix)]
+    if len(names) <= ON_DISK:
         return
-    files.sort(key=_written)
+    files = sorted((namespace / n for n in names), key=_written)
     old = files[:len(files) - ON_DISK * 3 // 4]
     for f in old:
         f.unlink(missing_ok=True)
