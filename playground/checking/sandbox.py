@@ -130,13 +130,22 @@ def start_for(lesson, submission: Path, sandboxed: bool | None = None, hold: boo
     start it ahead and keep it waiting (``watch``: the next save only releases it)."""
     submission = Path(submission)
     # held: the files are read at release, so every Python file the lesson names is asked for
-    py = [f for f in lesson.student_files if f.endswith(".py")
-          and (hold or (submission / f).is_file())]
+    py = python_files(lesson, submission, every=hold)
     if not py:
         return None
-    # unvalidated: validating imports the GL stack; the check validates the same files itself
-    scenes = [lesson.scene(n, validate=False) for n in lesson.scenes]
-    return start(lesson, submission, scenes, py, sandboxed, hold=hold)
+    return start(lesson, submission, child_scenes(lesson), py, sandboxed, hold=hold)
+
+
+def python_files(lesson, submission: Path, every: bool = False) -> list[str]:
+    """The lesson's Python files that the submission has (``every``: all it names)."""
+    return [f for f in lesson.student_files if f.endswith(".py")
+            and (every or (Path(submission) / f).is_file())]
+
+
+def child_scenes(lesson) -> list:
+    """The lesson's scenes as the child gets them: unvalidated, since validating imports the GL
+    stack and the check validates the same files itself."""
+    return [lesson.scene(n, validate=False) for n in lesson.scenes]
 
 
 def child_env(**extra) -> dict:

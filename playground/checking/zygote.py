@@ -18,7 +18,7 @@ from pathlib import Path
 
 from . import ONE_BLAS_THREAD, bwrap, frames
 from .sandbox import (LOG_CHARS, StudentRun, _job, _kill, _outcome, _scene_files, child_env,
-                      release_uid, take_uid)
+                      child_scenes, python_files, release_uid, take_uid)
 
 
 class Zygote:
@@ -41,10 +41,10 @@ class Zygote:
         """The student's Python for ``lesson`` (its files in ``submission``, inside
         ``folder``), as :func:`wait` tells a child's run."""
         submission = Path(submission)
-        py = [f for f in lesson.student_files if f.endswith(".py") and (submission / f).is_file()]
+        py = python_files(lesson, submission)
         if not py:
             return StudentRun()
-        scenes = [lesson.scene(n, validate=False) for n in lesson.scenes]
+        scenes = child_scenes(lesson)
         results_r, results_w = os.pipe()
         frames.widen(results_w)
         log_r, log_w = os.pipe()
@@ -122,7 +122,7 @@ class Zygote:
         info_r = info_w = None
         if self.sandboxed:
             self.uid = take_uid()
-            scenes = [l.scene(n, validate=False) for l in self.lessons for n in l.scenes]
+            scenes = [sc for l in self.lessons for sc in child_scenes(l)]
             ro = [self.folder, *(p for l in self.lessons for p in (l.path / "calls.py",
                                                                     l.path / "scenes")),
                   *_scene_files(scenes)]
