@@ -638,7 +638,7 @@ def sandbox_cost(runs: int = 7) -> dict:
         out[name] = statistics.median(times)
     # a whole submission's Python: a sandbox a lesson, against one zygote (its start included)
     chosen = [l for l in lessons.all_lessons()
-              if any(f.endswith(".py") for f in l.student_files)]
+              if sandbox.python_files(l, l.solution_dir, every=True)]
     with tempfile.TemporaryDirectory() as tmp:
         os.chmod(tmp, 0o711)             # as the grader's work folder: the sandbox uid reads
         for l in chosen:
@@ -725,7 +725,7 @@ def _warm_process_check() -> None:
     """What one full submission costs where nothing starts: every lesson checked in one process
     that has its GL context, imports and caches, each with GLSL of its own (a new student's, so
     the shader cache has the program but every map made with the student's code is made again),
-    the student's Python forked in one sandbox, as the grader runs it (:class:`sandbox.Zygote`,
+    the student's Python forked in one sandbox, as the grader runs it (:class:`zygote.Zygote`,
     since the tenth session), beside the check; no pictures written; LLVM's passes as a
     grade child has them (:func:`playground.engine.gpu.quick_compiles`: before the ninth
     session this bound was timed with them on, 3.6–4.8 s)."""
@@ -769,8 +769,9 @@ def _warm_process_check() -> None:
                 one(lesson)
             seconds.append(time.perf_counter() - t)
     print(f"one full submission checked in a warm process (nothing started but a fork of the "
-          f"student's sandboxed Python a lesson): {statistics.median(seconds):.2f} s, median of 3 ({len(chosen)} "
-          "lessons) — the bound on what a faster grader could reach on this machine")
+          f"student's sandboxed Python a lesson): {statistics.median(seconds):.2f} s, median of "
+          f"3 ({len(chosen)} lessons) — the bound on what a faster grader could reach on this "
+          "machine")
 
 
 if __name__ == "__main__" and len(sys.argv) == 6 and sys.argv[1] == "pyrender":
