@@ -762,16 +762,26 @@ def _warm_process_check() -> None:
             check(lesson, sub, None, with_flip=False, started=Overlapped(server, lesson, sub))
         for lesson in chosen:                       # imports, programs and truth, once
             one(lesson)
-        seconds = []
+        seconds, cpu = [], []
         for _ in range(3):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), _own_cpu()
             for lesson in chosen:
                 one(lesson)
             seconds.append(time.perf_counter() - t)
+            cpu.append(_own_cpu() - c)
+    own = statistics.median(cpu)
     print(f"one full submission checked in a warm process (nothing started but a fork of the "
           f"student's sandboxed Python a lesson): {statistics.median(seconds):.2f} s, median of "
           f"3 ({len(chosen)} lessons) — the bound on what a faster grader could reach on this "
-          "machine")
+          f"machine; its CPU {own:.2f} s (the checks and llvmpipe's threads, without the "
+          f"student's Python), so at most {1 / own:.2f} full submissions/s per core even where "
+          "starting processes and the student's Python cost nothing")
+
+
+def _own_cpu() -> float:
+    """User and system CPU seconds of this process, all its threads (llvmpipe's too)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 if __name__ == "__main__" and len(sys.argv) == 6 and sys.argv[1] == "pyrender":

@@ -101,6 +101,11 @@ def test_grade_throughput_runs_a_small_class(capsys):
                                         out).groups()
     assert int(lessons_) >= 5 and 0 < int(zygote) and 0 < int(apart)
     assert "nothing started but a fork of the student's sandboxed Python a lesson" in out
+    # the per-core bound is the warm check's own CPU: one submission costs some, and the bound
+    # is its inverse
+    own, bound = map(float, re.search(r"its CPU (\d+\.\d+) s .*?at most (\d+\.\d+) full "
+                                      r"submissions/s per core", out).groups())
+    assert 0.1 < own and abs(bound - 1 / own) <= 0.01 + 0.01 * bound
 
 
 def test_bench_all_quick_runs_every_lessons_bench(tmp_path):
