@@ -64,15 +64,17 @@ def test_remaking_references_keeps_identical_files(tmp_path):
     copy_dir = tmp_path / "phong-table"
     shutil.copytree(src.path, copy_dir, ignore=shutil.ignore_patterns("figures"))
     lesson = lessons.load(copy_dir)
+    # made once here first: the committed files' half floats came from another machine's driver,
+    # and two drivers need not agree bit for bit (Mesa 25.0 moves a few of phong-table's)
+    references.make(lesson)
     before = {p.name: p.read_bytes() for p in lesson.reference_dir.glob("*.exr")}
+    meta = lesson.reference_dir / "meta.json"
+    made = meta.read_bytes()
     done = dict(references.make(lesson))
     assert set(done.values()) == {"kept (identical)"}, done
     assert {p.name: p.read_bytes() for p in lesson.reference_dir.glob("*.exr")} == before
-    assert references.meta(lesson)["solution_sha256"] == lesson.solution_hash()
-    meta = lesson.reference_dir / "meta.json"
-    made = meta.read_bytes()
-    references.make(lesson)
     assert meta.read_bytes() == made
+    assert references.meta(lesson)["solution_sha256"] == lesson.solution_hash()
     with open(lesson.solution_dir / "phong.py", "a") as f:
         f.write("\n# a comment: the same pictures, another solution\n")
     references.make(lesson)
