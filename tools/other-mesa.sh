@@ -26,6 +26,8 @@ if [ ! -f "$dest/unpacked" ]; then
           -o Dir::State::Lists="$apt/lists" -o Dir::Cache="$apt/cache" -o Debug::NoLocking=1
           -o APT::Sandbox::User="$(id -un)")
     apt-get "${opts[@]}" update -qq
+    # what Mesa 25.0.7 needs beyond bookworm's own libraries (apt-get -s install from the suite
+    # lists it); a later Mesa in the suite may need more, and then fails to load
     pkgs="mesa-libgallium libegl-mesa0 libgbm1 libgl1-mesa-dri libglx-mesa0 libdrm2
           libdrm-amdgpu1 libdrm-intel1 libdrm-nouveau2 libdrm-radeon1"
     (cd "$apt/debs" && apt-get -qq "${opts[@]}" download $(printf "%s/$suite " $pkgs))
